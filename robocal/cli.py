@@ -266,6 +266,9 @@ def cmd_compare(args) -> int:
         if name not in CRITERIA:
             raise RobocalError(f"unknown criterion {name!r}; valid: {', '.join(CRITERIA)}")
     scenario = load_scenario(args.scenario)
+    target = args.target_error if args.target_error is not None else scenario.target_rms_error
+    if target is not None:
+        return _compare_for_target(scenario, names, target, quiet=args.quiet)
     problem = scenario.problem
     rows = []
     for name in names:
@@ -286,6 +289,37 @@ def cmd_compare(args) -> int:
         rel = f"{ev.max_rms_error / ref - 1:+.1%}" if ref else ""
         print(f"{name:<14} {_mm(ev.max_rms_error):>13} {_mm(float(np.mean(ev.rms_error))):>14} "
               f"{rel:>13} {dt:>9.1f}")
+    return 0
+
+
+def _compare_for_target(scenario, names, target: float, quiet: bool = False) -> int:
+    """``compare`` of a scenario with a target accuracy: the fewest experiments each criterion's
+    plan needs to reach ``target`` (m) at every test pose (robocal.planning.target)."""
+    from dataclasses import replace
+
+    from .planning.target import TargetUnreachable, plan_for_target
+
+    problem = scenario.problem
+    print(f"{problem.model.robot.name}, {problem.model.kind} calibration, target max RMS error "
+          f"{_mm(target)} mm, sigma = {problem.sigma * 1e3:g} mm, {len(problem.test_q)} test "
+          "poses: the fewest experiments each criterion needs")
+    print(f"{'criterion':<14} {'experiments':>11} {'max RMS [mm]':>13} {'mean RMS [mm]':>14} "
+          f"{'time [s]':>9}")
+    for name in names:
+        options = replace(scenario.options, criterion=name)
+        progress, close = _progress_bar(not quiet, replace(scenario, options=options))
+        t = time.perf_counter()
+        try:
+            search = plan_for_target(problem, options, target, progress=progress,
+                                     candidates=scenario.candidates)
+        except TargetUnreachable as err:
+            close()
+            print(f"{name:<14} {'not reached':>11}   ({err})")
+            continue
+        close()
+        ev = search.plan.evaluation
+        print(f"{name:<14} {len(search.plan.q):>11} {_mm(ev.max_rms_error):>13} "
+              f"{_mm(float(np.mean(ev.rms_error))):>14} {time.perf_counter() - t:>9.1f}")
     return 0
 
 
@@ -340,6 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.add_argument("-j", "--jobs", type=jobs_argument, default=1, metavar="N",
                    help="run the exchange starts in N processes")
+    p.add_argument("--target-error", type=_target_error, metavar="METRES",
+                   help="compare the fewest experiments each criterion needs to reach this max RMS "
+                        "error (m; default: [calibration] target_rms_error, if the scenario has it)")
     p.set_defaults(func=cmd_compare)
     p = sub.add_parser("robots", help="list the available robots")
     p.set_defaults(func=cmd_robots)
