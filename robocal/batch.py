@@ -6,8 +6,10 @@ each scenario is one task on the cluster (Dask distributed, optional extra ``rob
 the scenario is read here and sent to a worker (robot, model and test poses travel with it, so
 workers need robocal installed, not the files), the worker returns the plan file's text and it
 is written here, atomically. ``robocal plan --scheduler ...`` runs the starts of one plan on the
-cluster instead (``client.get_executor()``, the API's ``executor=`` argument). Plans are the same
-bytes as local runs: every start is seeded, the candidate blocks are fixed.
+cluster instead (``client.get_executor()``, the API's ``executor=`` argument), and
+``robocal simulate --scheduler ...`` the trials of a virtual calibration
+(:mod:`robocal.simulation.dispatch`). Plans are the same bytes as local runs: every start is
+seeded, the candidate blocks are fixed.
 """
 
 from __future__ import annotations
@@ -19,17 +21,25 @@ from pathlib import Path
 from .errors import RobocalError
 
 INSTALL_HINT = "pip install 'robocal[dask]'"
+CONNECT_TIMEOUT = 20.0
+"""Seconds to wait for the scheduler before giving up (``dask_client``'s default)."""
 
 
-def dask_client(scheduler: str):
-    """A ``distributed.Client`` connected to ``scheduler`` (``tcp://HOST:8786``)."""
+def dask_client(scheduler: str, timeout: float | None = None):
+    """A ``distributed.Client`` connected to ``scheduler`` (``tcp://HOST:8786``), waiting at most
+    ``timeout`` s (default :data:`CONNECT_TIMEOUT`).
+
+    Raises:
+        RobocalError: Dask distributed is not installed, or the scheduler does not answer.
+    """
+    timeout = CONNECT_TIMEOUT if timeout is None else float(timeout)
     try:
         from distributed import Client
     except ImportError as err:
         raise RobocalError(f"--scheduler needs Dask distributed, which is not installed: "
                            f"{INSTALL_HINT}") from err
     try:
-        return Client(scheduler, timeout=20)
+        return Client(scheduler, timeout=timeout)
     except (OSError, TimeoutError, ValueError) as err:
         raise RobocalError(f"cannot reach the Dask scheduler at {scheduler!r} ({err}); start one "
                            "with 'dask scheduler' and workers with 'dask worker "
@@ -37,16 +47,24 @@ def dask_client(scheduler: str):
 
 
 @contextlib.contextmanager
-def plan_executor(jobs: int = 1, scheduler: str | None = None):
+def dask_session(scheduler: str, timeout: float | None = None):
+    """:func:`dask_client` as a context: the client, closed on leaving."""
+    client = dask_client(scheduler, timeout)
+    try:
+        yield client
+    finally:
+        client.close()
+
+
+@contextlib.contextmanager
+def plan_executor(jobs: int = 1, scheduler: str | None = None, timeout: float | None = None):
     """``(executor, workers)`` for :func:`robocal.plan_experiments`: the cluster's executor for
-    the starts with a scheduler; with ``jobs > 1`` a process pool for the starts and ``jobs``
-    threads over candidate blocks in the serial stages; else (None, 1)."""
+    the starts with a scheduler (reached within ``timeout`` s, :func:`dask_client`); with
+    ``jobs > 1`` a process pool for the starts and ``jobs`` threads over candidate blocks in the
+    serial stages; else (None, 1)."""
     if scheduler:
-        client = dask_client(scheduler)
-        try:
+        with dask_session(scheduler, timeout) as client:
             yield client.get_executor(), max(1, jobs)
-        finally:
-            client.close()
     elif jobs > 1:
         from concurrent.futures import ProcessPoolExecutor
 
@@ -108,13 +126,10 @@ def run_batch(paths, output: str | Path | None = None, scheduler: str | None = N
         scenarios.append(scenario)
         outs.append(out)
     if scheduler:
-        client = dask_client(scheduler)
-        try:
+        with dask_session(scheduler) as client:
             futures = client.map(plan_text_on_worker, scenarios, key=[f"robocal-plan-{o.stem}-{k}"
                                                             for k, o in enumerate(outs)])
             results = client.gather(futures)
-        finally:
-            client.close()
     elif jobs > 1:
         from concurrent.futures import ProcessPoolExecutor
 
@@ -150,4 +165,5 @@ def add_parser(subparsers) -> None:
     p.set_defaults(func=cmd_batch)
 
 
-__all__ = ["add_parser", "cmd_batch", "dask_client", "plan_executor", "plan_text", "run_batch"]
+__all__ = ["CONNECT_TIMEOUT", "add_parser", "cmd_batch", "dask_client", "dask_session",
+           "plan_executor", "plan_text", "run_batch"]

@@ -50,5 +50,5 @@ def test_batch_and_plan_on_a_local_dask_cluster_are_byte_identical(tmp_path):
 def test_an_unreachable_scheduler_is_one_line(tmp_path):
     pytest.importorskip("distributed")
     with pytest.raises(RobocalError, match="cannot reach the Dask scheduler"):
-        with plan_executor(scheduler="tcp://127.0.0.1:1"):
+        with plan_executor(scheduler="tcp://127.0.0.1:1", timeout=2):
             pass

@@ -4,7 +4,8 @@
   :data:`SOURCES`, :func:`register_source`, :class:`TruthDraft`); one file per source in
   :mod:`.sources` (placement, tool_point, compliance, ...).
 - :mod:`.truth`: a drawn true robot (:class:`TrueRobot`, :func:`draw_truth`).
-- :mod:`.trial`: one trial; :mod:`.virtual`: :func:`simulate` over many (:class:`SimulationResult`).
+- :mod:`.trial`: one trial; :mod:`.virtual`: :func:`simulate` over many (:class:`SimulationResult`);
+  :mod:`.budget`: the work estimated first; :mod:`.dispatch`: here, an executor or Dask.
 - :mod:`.settings`: the ``[simulation]`` table (:class:`SimulationSettings`).
 - :mod:`.plan_problem`: the problem of a plan file; :mod:`.result_file`: ``simulation.json``;
   :mod:`.plot`: the PNG; :mod:`.cli`: ``robocal simulate``.
@@ -12,6 +13,7 @@
 
 from __future__ import annotations
 
+from .budget import SimulationBudget, simulation_budget
 from .plan_problem import problem_from_plan
 from .settings import SimulationSettings, simulation_settings
 from .source import (
@@ -29,6 +31,7 @@ from .virtual import SimulationResult, simulate
 __all__ = [
     "SOURCES",
     "ErrorSource",
+    "SimulationBudget",
     "SimulationResult",
     "SimulationSettings",
     "TrueRobot",
@@ -40,6 +43,7 @@ __all__ = [
     "reference_model",
     "register_source",
     "simulate",
+    "simulation_budget",
     "simulation_settings",
     "source_classes",
 ]

@@ -1,15 +1,20 @@
-"""``robocal simulate PLAN.json --trials N [--scenario S.toml] [-o DIR] [-j N] [--seed S]``.
+"""``robocal simulate PLAN.json --trials N [--scenario S.toml] [-o DIR] [-j N | --scheduler URL]``.
 
 Virtual calibration of a plan (:func:`robocal.simulate`): the plan file gives the robot, model,
 noise, experiments and test poses (``--scenario`` instead takes them from the scenario, and its
 ``[simulation]`` table the trials, sources and sizes); ``--sources`` picks the error sources
 (default sizes, or the scenario's). Prints predicted against empirical errors; ``-o DIR`` writes
 ``DIR/simulation.json`` (:mod:`.result_file`) and ``DIR/simulation.png`` (:mod:`.plot`).
+``-j N`` runs the trials in N processes, ``--scheduler tcp://HOST:8786`` on a Dask cluster
+(:mod:`.dispatch`; the same file). The work is estimated first (:mod:`.budget`): printed when it
+is over 10 s, and the progress bar shows it.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import sys
 from dataclasses import replace
 from pathlib import Path
 
@@ -17,12 +22,49 @@ from ..cli_types import positive_int
 from ..errors import RobocalError
 
 
-def cmd_simulate(args) -> int:
-    from concurrent.futures import ProcessPoolExecutor
+@contextlib.contextmanager
+def trial_executor(jobs: int = 1, scheduler: str | None = None, timeout: float | None = None):
+    """``(executor, workers)`` for :func:`robocal.simulate`: a Dask client with a scheduler
+    (reached within ``timeout`` s, :func:`robocal.batch.dask_client`), a process pool with
+    ``jobs > 1``, else (None, 1)."""
+    if scheduler:
+        from ..batch import dask_session
+        from .dispatch import executor_workers
 
-    from ..cli import _one_blas_thread, _progress_bar
+        with dask_session(scheduler, timeout) as client:
+            yield client, executor_workers(client)
+    elif jobs > 1:
+        from concurrent.futures import ProcessPoolExecutor
+
+        from ..cli import _one_blas_thread
+
+        executor = ProcessPoolExecutor(max_workers=jobs, initializer=_one_blas_thread)
+        try:
+            yield executor, jobs
+        finally:
+            executor.shutdown(wait=False, cancel_futures=True)
+    else:
+        yield None, 1
+
+
+def _progress(quiet: bool, budget, workers: int):
+    """The progress bar of the trials (with the estimate) and its close; the estimate is printed
+    first when it is over 10 s."""
+    if quiet:
+        return None, lambda: None
+    from ..progress import StageProgress
+
+    if budget.wall_seconds(workers) > 10:
+        print(f"robocal: {budget.describe(workers)}", file=sys.stderr, flush=True)
+    bars = StageProgress({"trials": budget.wall_seconds(workers)}, enabled=True)
+    return bars, bars.close
+
+
+def cmd_simulate(args) -> int:
     from ..files import check_output
+    from ..models.stations import robot_model
     from ..plan_reader import read_plan
+    from .budget import simulation_budget
     from .plan_problem import problem_from_plan
     from .plot import plot_simulation
     from .result_file import simulation_table, write_simulation
@@ -65,31 +107,20 @@ def cmd_simulate(args) -> int:
         folder.mkdir(exist_ok=True)
         check_output(folder / "simulation.json", [args.plan, args.scenario], kind="plan")
         check_output(folder / "simulation.png", [args.plan, args.scenario], kind="plot")
-    progress, close = _progress_bar(not args.quiet)
-    executor = (ProcessPoolExecutor(max_workers=args.jobs, initializer=_one_blas_thread)
-                if args.jobs > 1 else None)
-    try:
-        result = simulate(problem, plan.q, plan.wrench_world, settings, executor=executor,
-                          progress=progress, seed=seed)
-    finally:
-        close()
-        if executor is not None:
-            executor.shutdown(wait=False, cancel_futures=True)
+    budget = simulation_budget(robot_model(problem.model), plan.q, settings.trials,
+                               settings.repeats, len(problem.test_q))
+    with trial_executor(args.jobs, args.scheduler) as (executor, workers):
+        progress, close = _progress(args.quiet, budget, workers)
+        try:
+            result = simulate(problem, plan.q, plan.wrench_world, settings, executor=executor,
+                              progress=progress, seed=seed)
+        finally:
+            close()
     print(simulation_table(result))
     print(f"{result.trials} trials in {result.seconds:.1f} s")
     if folder is not None:
         write_simulation(result, folder / "simulation.json", plan=str(args.plan))
-        import numpy as np
-
-        from ..evaluation import evaluate
-
-        w = plan.wrench_world if problem.model.uses_wrench else np.zeros_like(plan.wrench_world)
-        from ..models.stations import robot_model
-
-        ev = evaluate(robot_model(problem.model), plan.q, w, problem.test_q, problem.test_wrench_world,
-                      problem.sigma, problem.sigma_rot)
-        plot_simulation(result, folder / "simulation.png",
-                        covariance=np.asarray(ev.covariance) / settings.repeats)
+        plot_simulation(result, folder / "simulation.png")
         print(f"written {folder / 'simulation.json'} and {folder / 'simulation.png'}")
     return 0
 
@@ -115,9 +146,11 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="write DIR/simulation.json and DIR/simulation.png")
     p.add_argument("-j", "--jobs", type=_jobs, default=1, metavar="N",
                    help="run the trials in N processes (same result)")
+    p.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                   help="run the trials on this Dask scheduler (robocal[dask]; same result)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_simulate)
     return p
 
 
-__all__ = ["add_parser", "cmd_simulate"]
+__all__ = ["add_parser", "cmd_simulate", "trial_executor"]

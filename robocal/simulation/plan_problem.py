@@ -2,7 +2,8 @@
 
 A plan file holds what a virtual calibration needs: the robot (source, tool frame, tool points),
 the model and measurement (pivot), noise, the seed and force of the identifiability pool, the
-experiments and the test poses with their wrenches. :func:`problem_from_plan` rebuilds the
+experiments and the test poses with their wrenches, ``unmodelled_error`` and ``accuracy_floor``
+(0 in files written before those keys). :func:`problem_from_plan` rebuilds the
 :class:`~robocal.Problem` from them; with the scenario instead, use ``scenario.problem``.
 """
 
@@ -38,7 +39,8 @@ def problem_from_plan(plan):
         raise ScenarioError(f"{plan.where}: the rebuilt {plan.model_kind} model identifies other "
                             "parameters than the plan lists: give the scenario (--scenario)")
     return Problem(model, plan.sigma, plan.test_q, plan.test_wrench_world, plan.sigma_rot,
-                   plan.test_position_world)
+                   plan.test_position_world, unmodelled_error=plan.unmodelled_error or 0.0,
+                   accuracy_floor=plan.accuracy_floor or 0.0)
 
 
 __all__ = ["problem_from_plan"]

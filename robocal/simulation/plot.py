@@ -25,8 +25,8 @@ def plot_simulation(result: SimulationResult, path: str | Path, covariance=None,
 
     Args:
         result: a :class:`SimulationResult`.
-        covariance: the predicted covariances (s, 3, 3), m^2, for the density curve (None: no
-            curve).
+        covariance: the predicted covariances (s, 3, 3), m^2, for the density curve (default:
+            the result's ``predicted_covariance``; None there too: no curve).
     """
     import matplotlib
 
@@ -36,6 +36,8 @@ def plot_simulation(result: SimulationResult, path: str | Path, covariance=None,
     from ..quantile import error_norm_cdf
 
     r = result
+    if covariance is None:
+        covariance = r.predicted_covariance
     fig = Figure(figsize=(11, 4.8), dpi=110)
     ax1, ax2 = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.5]})
     j = int(np.argmax(r.predicted_rms_error))

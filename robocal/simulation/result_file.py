@@ -9,7 +9,12 @@ Keys (SI units: m)::
     quantile                  the level of the quantile errors (0.95)
     trials, seed, repeats     what was run
     sources                   [{name, settings {size: value, SI}}] the error sources
+    unmodelled_error,         m, the plan's terms the prediction includes (robocal.unmodelled_error);
+      accuracy_floor          only when either is > 0 (without them the file is as before)
     predicted_rms_error       m, one per test pose: the plan's sqrt(eta_j)
+    predicted_noise_rms_error, predicted_unmodelled_rms_error
+                              m, one per test pose: its parts from the tracker's noise and from
+                              what the model cannot express (in quadrature); only with the terms
     empirical_rms_error       m, one per test pose: sqrt(mean over trials of |error|^2)
     empirical_rms_stderr      m, one per test pose: Monte-Carlo standard error of the above
     predicted_quantile_error  m, one per test pose: quantile of |error| for the predicted Gaussian
@@ -43,7 +48,7 @@ def _floats(a) -> list:
 def simulation_to_dict(result: SimulationResult, plan: str | None = None) -> dict:
     """The JSON-ready dictionary of a :class:`SimulationResult`."""
     r = result
-    return {
+    data = {
         "format": SIMULATION_FORMAT,
         "robocal_version": __version__,
         "plan": plan,
@@ -72,6 +77,18 @@ def simulation_to_dict(result: SimulationResult, plan: str | None = None) -> dic
         },
         "warnings": list(r.warnings),
     }
+    if r.unmodelled_error or r.accuracy_floor:  # plans without them: the same file as before
+        out = {}
+        for key, value in data.items():
+            out[key] = value
+            if key == "sources":
+                out["unmodelled_error"] = float(r.unmodelled_error)
+                out["accuracy_floor"] = float(r.accuracy_floor)
+            elif key == "predicted_rms_error":
+                out["predicted_noise_rms_error"] = _floats(r.predicted_noise_rms_error)
+                out["predicted_unmodelled_rms_error"] = _floats(r.predicted_unmodelled_rms_error)
+        data = out
+    return data
 
 
 def write_simulation(result: SimulationResult, path: str | Path, plan: str | None = None) -> dict:
@@ -113,9 +130,24 @@ def simulation_table(result: SimulationResult) -> str:
                  f"{r.before_quantile_error.max() * 1e3:.4f} mm (worst empirical pose "
                  f"{emp_worst})")
     lines.append(f"fit residual / sigma: mean {r.noise_ratio.mean():.3f}")
+    lines.append(error_terms_line(r))
     for w in r.warnings:
         lines.append(f"warning: {w}")
     return "\n".join(lines)
 
 
-__all__ = ["SIMULATION_FORMAT", "simulation_table", "simulation_to_dict", "write_simulation"]
+def error_terms_line(result: SimulationResult) -> str:
+    """What the prediction assumes the model cannot express (stated even when nothing)."""
+    r = result
+    u, f = r.unmodelled_error, r.accuracy_floor
+    line = (f"predicted with unmodelled_error = {u * 1e3:.4g} mm per coordinate, accuracy_floor = "
+            f"{f * 1e3:.4g} mm")
+    if not (u or f):
+        return line + " (the tracker's noise only)"
+    j = int(np.argmax(r.predicted_rms_error))
+    return (line + f"; at pose {j}: noise {r.predicted_noise_rms_error[j] * 1e3:.4f} mm (+) "
+            f"unmodelled {r.predicted_unmodelled_rms_error[j] * 1e3:.4f} mm")
+
+
+__all__ = ["SIMULATION_FORMAT", "error_terms_line", "simulation_table", "simulation_to_dict",
+           "write_simulation"]

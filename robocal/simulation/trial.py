@@ -130,5 +130,19 @@ def run_trials(setup: TrialSetup, trials) -> list[TrialResult]:
         return [run_trial(setup, t) for t in trials]
 
 
+def run_trials_on_worker(setup: TrialSetup, trials) -> list[TrialResult]:
+    """:func:`run_trials` on a Dask worker: BLAS on one thread for the whole worker first.
+
+    Workers may be threads of one process (``LocalCluster(processes=False)``); the
+    ``threadpool_limits`` context of :func:`run_trials` is process-wide, so two tasks leaving
+    it at different times could let another run on a multi-threaded BLAS and round differently
+    (as :func:`robocal.batch.plan_text_on_worker`).
+    """
+    from ..cli import _one_blas_thread
+
+    _one_blas_thread()
+    return run_trials(setup, trials)
+
+
 __all__ = ["NOISE_STREAM", "TrialResult", "TrialSetup", "registration", "run_trial", "run_trials",
-           "working_points"]
+           "run_trials_on_worker", "working_points"]

@@ -5,8 +5,10 @@ of ``robocal identify`` and records the position error of the working point at e
 after calibration and before. Over the trials, per test pose:
 
 * ``empirical_rms_error``: sqrt of the mean squared error norm, m, against the plan's
-  ``predicted_rms_error`` (sqrt(eta_j), from the same experiments and noise; divided by
-  sqrt(repeats) with repeated measurements);
+  ``predicted_rms_error`` (sqrt(eta_j), from the same experiments and noise, with the problem's
+  ``unmodelled_error`` and ``accuracy_floor`` (:mod:`robocal.unmodelled_error`; its parts
+  ``predicted_noise_rms_error`` and ``predicted_unmodelled_rms_error``); with repeated
+  measurements the tracker's noise averages, ``sigma / sqrt(repeats)``, the unmodelled error not);
 * ``empirical_quantile_error``: the ``quantile`` (0.95) sample quantile of the error norm, m,
   against ``predicted_quantile_error`` (exact for the predicted Gaussian error,
   :mod:`robocal.quantile`);
@@ -14,7 +16,13 @@ after calibration and before. Over the trials, per test pose:
 
 The Monte-Carlo uncertainty of an empirical RMS over N trials is about
 ``RMS / sqrt(2 N)`` (``empirical_rms_stderr``, from the sample). Trials are independent and seeded
-by ``(seed, trial)``: the result does not depend on the executor or the number of workers.
+by ``(seed, trial)``: the result does not depend on the executor, the number of workers or a
+Dask cluster (:mod:`.dispatch`). The work is estimated before it starts (:mod:`.budget`).
+
+The true robots carry what the error sources draw: with ``link_sag`` or ``joint_periodic``
+(errors no identification model has) the empirical error shows what the model cannot express,
+and a plan's ``unmodelled_error`` / ``accuracy_floor`` say how much of it the prediction
+expects.
 """
 
 from __future__ import annotations
@@ -29,11 +37,8 @@ import numpy as np
 from ..errors import InvalidInput
 from ..quantile import DEFAULT_QUANTILE, check_level, error_norm_quantile
 from .settings import SimulationSettings
-from .trial import TrialSetup, run_trials
+from .trial import TrialSetup
 from .truth import reference_model
-
-TASKS = 16
-"""Trials are grouped into about this many executor tasks."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,13 +49,19 @@ class SimulationResult:
         quantile: the quantile level. trials, seed, repeats: what was run.
         sources: ``(name, settings)`` of each error source.
         model_kind: the identification model.
-        predicted_rms_error, predicted_quantile_error: (s,) m, from the plan's covariance.
+        predicted_rms_error, predicted_quantile_error: (s,) m, from the plan's covariance
+            (with its unmodelled_error and accuracy_floor).
         empirical_rms_error, empirical_quantile_error, empirical_rms_stderr: (s,) m.
         before_rms_error, before_quantile_error: (s,) m, the nominal robot.
         error_norm, before_norm: (trials, s) error norms after and before calibration, m.
         noise_ratio: (trials,) residual standard deviation / sigma of each fit.
         warnings: what the plan's model does not express (see :mod:`robocal.planning.unmodelled`).
         seconds: wall time.
+        predicted_noise_rms_error, predicted_unmodelled_rms_error: (s,) m, the parts of
+            predicted_rms_error (in quadrature) from the tracker's noise and from what the model
+            cannot express (:mod:`robocal.unmodelled_error`).
+        predicted_covariance: (s, 3, 3) m^2, the predicted error covariance at each test pose.
+        unmodelled_error, accuracy_floor: the values the prediction used, m.
     """
 
     quantile: float
@@ -71,6 +82,11 @@ class SimulationResult:
     noise_ratio: np.ndarray = field(repr=False)
     warnings: tuple[str, ...] = ()
     seconds: float = 0.0
+    predicted_noise_rms_error: np.ndarray | None = field(default=None, repr=False)
+    predicted_unmodelled_rms_error: np.ndarray | None = field(default=None, repr=False)
+    predicted_covariance: np.ndarray | None = field(default=None, repr=False)
+    unmodelled_error: float = 0.0
+    accuracy_floor: float = 0.0
 
     @property
     def rms_ratio(self) -> np.ndarray:
@@ -96,15 +112,19 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
         settings: trials, repeats, error sources and sizes (default: 100 trials, every default
             source at its default size).
         quantile: the level (default: ``problem.quantile`` if it has one, else 0.95).
-        executor: optional ``concurrent.futures`` executor (threads, processes, Dask...).
-        progress: optional ``progress(stage, done, total)``.
+        executor: where the trials run (:mod:`.dispatch`): None (here), a
+            ``concurrent.futures`` executor (threads, processes, ``client.get_executor()``) or a
+            Dask ``distributed.Client`` (the setup is scattered to the workers once).
+        progress: optional ``progress(stage, done, total)``: stage ``"trials"``, from 0 to the
+            number of trials.
         seed: seed of every draw (default: ``settings.seed``, else 0).
 
     Raises:
         UnidentifiableParameters / IdentificationError: the experiments do not identify the model.
     """
-    from ..evaluation import evaluate
     from ..planning.unmodelled import unmodelled_effects
+    from .budget import simulation_budget
+    from .dispatch import chunk_size, executor_workers, run_chunks
 
     t0 = time.perf_counter()
     settings = settings or SimulationSettings()
@@ -119,26 +139,19 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
         np.asarray(wrench_world, dtype=float))
     if not model.uses_wrench:
         w = np.zeros_like(w)
-    ev = evaluate(model, q, w, problem.test_q, problem.test_wrench_world, problem.sigma,
-                  problem.sigma_rot)
-    cov = np.asarray(ev.covariance) / settings.repeats
+    u = float(getattr(problem, "unmodelled_error", 0.0) or 0.0)
+    f = float(getattr(problem, "accuracy_floor", 0.0) or 0.0)
+    cov, noise_rms, unmodelled_rms = _prediction(model, q, w, problem, u, f, settings.repeats)
     setup = TrialSetup(model, reference_model(model), settings.sources, q, w, problem.test_q,
                        problem.test_wrench_world, problem.sigma, problem.sigma_rot,
                        settings.repeats, seed)
     n = settings.trials
-    size = max(1, math.ceil(n / TASKS))
+    budget = simulation_budget(model, q, n, settings.repeats, len(problem.test_q))
+    size = chunk_size(budget, executor_workers(executor))
     chunks = [list(range(a, min(n, a + size))) for a in range(0, n, size)]
     report = progress or (lambda *a: None)
-    results = []
-    if executor is None:
-        for chunk in chunks:
-            results += run_trials(setup, chunk)
-            report("trials", len(results), n)
-    else:
-        futures = [executor.submit(run_trials, setup, chunk) for chunk in chunks]
-        for fut in futures:
-            results += fut.result()
-            report("trials", len(results), n)
+    results = run_chunks(setup, chunks, executor, lambda done, total: report("trials", done,
+                                                                             total))
     after = np.array([np.linalg.norm(r.after, axis=1) for r in results])
     before = np.array([np.linalg.norm(r.before, axis=1) for r in results])
     if not np.all(np.isfinite(after)):
@@ -154,12 +167,38 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
         emp_rms, np.quantile(after, level, axis=0), stderr,
         np.sqrt(np.mean(before**2, axis=0)), np.quantile(before, level, axis=0),
         after, before, np.array([r.noise_ratio for r in results]), warnings,
-        time.perf_counter() - t0)
+        time.perf_counter() - t0, noise_rms, unmodelled_rms, cov, u, f)
     for a in (out.predicted_rms_error, out.predicted_quantile_error, out.empirical_rms_error,
               out.empirical_quantile_error, out.empirical_rms_stderr, out.before_rms_error,
-              out.before_quantile_error, out.error_norm, out.before_norm, out.noise_ratio):
+              out.before_quantile_error, out.error_norm, out.before_norm, out.noise_ratio,
+              out.predicted_noise_rms_error, out.predicted_unmodelled_rms_error,
+              out.predicted_covariance):
         a.setflags(write=False)
     return out
 
 
-__all__ = ["SimulationResult", "TASKS", "simulate"]
+def _prediction(model, q, w, problem, u: float, f: float, repeats: int):
+    """The predicted covariance (s, 3, 3) m^2 and its noise and unmodelled RMS parts (s,) m.
+
+    ``repeats`` measurements of a target average the tracker's noise, not what the model cannot
+    express (the same at every repeat of a pose): the plan is evaluated with
+    ``sigma / sqrt(repeats)`` and the same ``unmodelled_error`` and ``accuracy_floor``. Without
+    either (u = f = 0) this is the classic covariance divided by ``repeats``, computed as
+    before (the same bytes).
+    """
+    from ..evaluation import evaluate
+
+    if not (u or f):
+        ev = evaluate(model, q, w, problem.test_q, problem.test_wrench_world, problem.sigma,
+                      problem.sigma_rot)
+        cov = np.asarray(ev.covariance) / repeats
+        return cov, np.sqrt(np.trace(cov, axis1=1, axis2=2)), np.zeros(len(cov))
+    scale = 1.0 / math.sqrt(repeats)
+    sigma_rot = None if problem.sigma_rot is None else problem.sigma_rot * scale
+    ev = evaluate(model, q, w, problem.test_q, problem.test_wrench_world, problem.sigma * scale,
+                  sigma_rot, unmodelled_error=u, accuracy_floor=f)
+    return (np.array(ev.covariance), np.array(ev.noise_rms_error),
+            np.array(ev.unmodelled_rms_error))
+
+
+__all__ = ["SimulationResult", "simulate"]
