@@ -98,9 +98,118 @@ def full_gradient(rows: np.ndarray, PR: np.ndarray, workers: int = 1) -> np.ndar
     return map_blocks(block, N, GRADIENT_BLOCK, workers)
 
 
+ACTIVE_BLOCK = 1024
+"""Candidates per block of the screened bound's products (a block's rows stay in L2)."""
+
+
+def quadratic_forms(flat: np.ndarray, A: np.ndarray, r: int) -> np.ndarray:
+    """``q_c = trace(B_c A B_c^T)`` of candidates whose rows are stacked in ``flat`` (n r, p),
+    by blocks of ``ACTIVE_BLOCK`` (products formed in place: no pool-sized temporaries)."""
+    n = len(flat) // r
+    q = np.empty(n)
+    for a in range(0, n, ACTIVE_BLOCK):
+        b = min(n, a + ACTIVE_BLOCK)
+        X = flat[a * r : b * r]
+        W = X @ A
+        W *= X
+        q[a:b] = W.reshape(b - a, -1).sum(axis=1)
+    return q
+
+
+def weighted_information(flat: np.ndarray, wa: np.ndarray, r: int) -> np.ndarray:
+    """``M(w) = sum_c w_c B_c^T B_c`` of stacked rows ``flat`` (n r, p) as ``X^T X`` with
+    X = sqrt(w) B, by blocks (a symmetric rank-k product: half the operations)."""
+    p = flat.shape[1]
+    sw = np.sqrt(np.repeat(wa, r))
+    M = np.zeros((p, p))
+    n = len(wa)
+    for a in range(0, n, ACTIVE_BLOCK):
+        b = min(n, a + ACTIVE_BLOCK)
+        X = flat[a * r : b * r] * sw[a * r : b * r, None]
+        M += X.T @ X
+    return M
+
+
+SCREEN_SCALES = (1.0, 1.02, 1.1, 1.5, 3.0)
+"""Scales alpha of the certificate screen's bounds (see :class:`CertificateScreen`)."""
+
+SCREEN_SLACK = 1e-9
+"""Relative slack of the screen's test (rounding of the reference values and eigenvalues)."""
+
+SCREEN_REFRESH = 0.125
+"""A reference is recomputed over every candidate once this fraction is left unscreened."""
+
+
+class CertificateScreen:
+    """The certificate's m largest ``q_c = -g_c`` without the gradient of every candidate.
+
+    With ``A = M^-1 C_lambda M^-1``, ``q_c = trace(B~_c A B~_c^T)``. A reference ``A0`` with
+    every ``q_c(A0)`` is kept (computed over the whole pool); for any alpha,
+    ``A - alpha A0 <= beta(alpha) I`` with ``beta = lambda_max(A - alpha A0)``, so ::
+
+        q_c(A) <= alpha q_c(A0) + beta(alpha) ||B~_c||_F^2     for every candidate c,
+
+    and the smallest of these over a few alpha is a certified upper bound of q_c. A candidate
+    whose bound is below the m-th largest exact q of the active set cannot be one of the m
+    largest: only the others are computed exactly (blocks of candidates on threads with
+    ``workers > 1``). The selected m, hence the certificate, are those of the full gradient
+    (up to rounding in the order of the m additions).
+    """
+
+    def __init__(self, rows: np.ndarray, workers: int = 1):
+        self.rows, self.workers = rows, workers
+        self.N, self.r, self.p = rows.shape
+        self.norms = np.einsum("crp,crp->c", rows, rows)  # ||B~_c||_F^2
+        self.A0 = self.q0 = None
+        self.computed = 0  # candidates evaluated exactly (statistics)
+
+    def _forms(self, A: np.ndarray, idx: np.ndarray | None = None) -> np.ndarray:
+        """q_c(A) of every candidate (or of ``idx``), in fixed blocks."""
+        n = self.N if idx is None else len(idx)
+        if n == 0:
+            return np.zeros(0)
+
+        def block(a, b):
+            sub = self.rows[a:b] if idx is None else self.rows[idx[a:b]]
+            return quadratic_forms(sub.reshape(-1, self.p), A, self.r)
+
+        self.computed += n
+        return map_blocks(block, n, GRADIENT_BLOCK, self.workers)
+
+    def reference(self, A: np.ndarray) -> np.ndarray:
+        """q_c(A) of every candidate, kept as the new reference."""
+        self.A0, self.q0 = A, self._forms(A)
+        return self.q0
+
+    def upper_bounds(self, A: np.ndarray) -> np.ndarray:
+        """Certified upper bounds of every q_c(A), from the reference (N,)."""
+        scale = float(np.abs(np.linalg.eigvalsh(A)).max())
+        ub = np.full(self.N, np.inf)
+        for alpha in SCREEN_SCALES:
+            beta = float(np.linalg.eigvalsh(A - alpha * self.A0)[-1]) + SCREEN_SLACK * scale
+            ub = np.minimum(ub, alpha * (1 + SCREEN_SLACK) * self.q0 + beta * self.norms)
+        return ub
+
+    def largest_sum(self, A: np.ndarray, active: np.ndarray, q_active: np.ndarray,
+                    m: int) -> float:
+        """The sum of the m largest q_c(A) over the pool, from the exact ``q_active`` of the
+        active candidates and of those the screen cannot rule out."""
+        if len(active) >= m and self.A0 is not None:
+            tau = float(np.partition(q_active, len(q_active) - m)[len(q_active) - m])
+            inactive = np.ones(self.N, dtype=bool)
+            inactive[active] = False
+            idx = np.flatnonzero(inactive & (self.upper_bounds(A) >= tau * (1 - SCREEN_SLACK)))
+            if len(idx) <= SCREEN_REFRESH * self.N:
+                q = np.concatenate([q_active, self._forms(A, idx)])
+                return float(np.sort(np.partition(q, len(q) - m)[len(q) - m :]).sum())
+        q = self.reference(A)
+        return float(np.sort(np.partition(q, self.N - m)[self.N - m :]).sum())
+
+
 def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations: int = 3000,
                      tolerance: float = 1e-3, time_limit: float = 60.0,
-                     should_stop=lambda: False, workers: int = 1) -> RelaxationBound:
+                     should_stop=lambda: False, workers: int = 1,
+                     screen: bool | None = None) -> RelaxationBound:
     """Lower bound of min over m-subsets of the pool of max_j trace(G_j M^-1 G_j^T).
 
     Args:
@@ -111,12 +220,18 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         tolerance: stop when (relaxed value - bound) / bound falls below it.
         time_limit: stop after this many seconds (the bound found so far stays valid).
         workers: threads over candidate blocks of the certificate's gradient (same bound).
+        screen: certify with :class:`CertificateScreen` (the m smallest gradients without the
+            gradient of every candidate; the same certificate up to rounding) rather than the
+            full gradient; default: for pools of more than ``LARGE_POOL`` candidates.
 
     Between support reductions the iterations work on the active set only, whose rows are
     gathered once per reduction (a zero weight stays zero under the multiplicative update).
     """
     N, r, p = rows.shape
     s, r0 = test_rows.shape[:2]
+    if screen is None:
+        screen = N > LARGE_POOL
+    cert = CertificateScreen(rows, workers) if screen and m < N else None
     GG = np.einsum("sap,saq->spq", test_rows, test_rows)  # (s, p, p)
     w = np.full(N, m / N)
     lam = np.full(s, 1.0 / s)
@@ -124,21 +239,23 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
     t0 = time.perf_counter()
     it = 0
     active = np.arange(N)  # candidates whose weight is still worth computing with
+    wa = w.copy()  # their weights (every other weight is 0)
     fa = rows[active].reshape(-1, p)  # a copy (BLAS results can depend on alignment)
     for it in range(1, iterations + 1):
         full = it % PRUNE_EVERY == 1 or len(active) == N
         if it % PRUNE_EVERY == 0:
             # support reduction: weights the multiplicative update has driven to nothing are set
             # to 0 (still a feasible design); the certificate below always uses every candidate
-            keep = w >= (PRUNE_RTOL if N <= LARGE_POOL else PRUNE_RTOL_LARGE) * w.max()
-            w = np.where(keep, w, 0.0)
-            w = _cap_to_simplex(w, m)
-            new_active = np.flatnonzero(w > 0)
-            if len(new_active) != len(active):
-                active = new_active
+            keep = wa >= (PRUNE_RTOL if N <= LARGE_POOL else PRUNE_RTOL_LARGE) * wa.max()
+            wa = _cap_to_simplex(np.where(keep, wa, 0.0), m)
+            kept = np.flatnonzero(wa > 0)
+            if len(kept) != len(active):
+                active, wa = active[kept], wa[kept]
                 fa = rows[active].reshape(-1, p)
-        wa = w[active]
-        M = (fa * np.repeat(wa, r)[:, None]).T @ fa
+        if cert is None:
+            M = (fa * np.repeat(wa, r)[:, None]).T @ fa
+        else:
+            M = weighted_information(fa, wa, r)
         try:
             cf = scipy.linalg.cho_factor(M, lower=True)
         except np.linalg.LinAlgError:
@@ -147,23 +264,33 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         f = test_pose_eta(cf[0], test_rows)  # f_j(w)
         phi = float(f.max())
         if phi < best_ub:
-            best_ub, best_w = phi, w.copy()
-        if s * r0 <= p:  # C_lambda = R R^T with R = [sqrt(lambda_j) G_j^T]
-            R = (test_rows * np.sqrt(lam)[:, None, None]).reshape(-1, p).T
-        else:
-            ew, ev = np.linalg.eigh(np.einsum("s,spq->pq", lam, GG))
-            keep = ew > ew[-1] * 1e-14
-            R = ev[:, keep] * np.sqrt(ew[keep])
+            best_ub = phi
+            best_w = np.zeros(N)
+            best_w[active] = wa
         f_lam = float(lam @ f)
-        if full:  # gradient over every candidate: the certificate
-            g = full_gradient(rows, P @ R, workers)  # d f_lambda / d w_c
-            sel = np.argpartition(g, m - 1)[:m] if m < N else np.arange(N)
-            lb = 2 * f_lam + float(g[sel].sum())
-            if lb > best_lb:
-                best_lb, best_lam = lb, lam.copy()
+        if cert is not None:  # the screened certificate works with A = P C_lambda P itself
+            A = P @ (lam @ GG.reshape(s, -1)).reshape(p, p) @ P
+            A = 0.5 * (A + A.T)
+            ga = -quadratic_forms(fa, A, r)
+            if full:
+                lb = 2 * f_lam - cert.largest_sum(A, active, -ga, m)
         else:
-            g = np.zeros(N)
-            g[active] = -np.sum(((fa @ (P @ R)) ** 2).reshape(len(active), -1), axis=1)
+            if s * r0 <= p:  # C_lambda = R R^T with R = [sqrt(lambda_j) G_j^T]
+                R = (test_rows * np.sqrt(lam)[:, None, None]).reshape(-1, p).T
+            else:
+                ew, ev = np.linalg.eigh(np.einsum("s,spq->pq", lam, GG))
+                keep = ew > ew[-1] * 1e-14
+                R = ev[:, keep] * np.sqrt(ew[keep])
+            PR = P @ R
+            if full:  # gradient over every candidate: the certificate
+                g = full_gradient(rows, PR, workers)  # d f_lambda / d w_c
+                sel = np.argpartition(g, m - 1)[:m] if m < N else np.arange(N)
+                lb = 2 * f_lam + float(g[sel].sum())
+                ga = g[active]
+            else:
+                ga = -np.sum(((fa @ PR) ** 2).reshape(len(active), -1), axis=1)
+        if full and lb > best_lb:
+            best_lb, best_lam = lb, lam.copy()
         if full and (best_ub - best_lb <= tolerance * best_lb or should_stop()):
             break
         if time.perf_counter() - t0 > time_limit:
@@ -172,7 +299,7 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         lam = lam * np.exp(2.0 * (f - phi) / phi)
         lam /= lam.sum()
         # multiplicative algorithm for the L-optimal design of C_lambda, capped at 1
-        w = _cap_to_simplex(w * np.maximum(-g, 0.0) / f_lam, m)
+        wa = _cap_to_simplex(wa * np.maximum(-ga, 0.0) / f_lam, m)
     best_w.setflags(write=False)
     best_lam.setflags(write=False)
     return RelaxationBound(float(best_lb), float(best_ub), best_w, it, best_lam)
