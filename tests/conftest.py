@@ -1,8 +1,79 @@
-"""Shared fixtures: robots loaded once per test session."""
+"""Shared fixtures: robots loaded once per test session, and the command line run in-process."""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import io
+import os
+import signal
+import sys
+import warnings
+from pathlib import Path
 
 import pytest
 
 import robocal
+from robocal import _launch
+
+ROOT = Path(__file__).resolve().parents[1]
+_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
+                 if hasattr(signal, name))
+# the warning filters of a fresh ``python -m robocal`` process (Python's defaults, no -W option)
+_FRESH_FILTERS = [("default", None, DeprecationWarning, "__main__", 0),
+                  ("ignore", None, DeprecationWarning, None, 0),
+                  ("ignore", None, PendingDeprecationWarning, None, 0),
+                  ("ignore", None, ImportWarning, None, 0),
+                  ("ignore", None, ResourceWarning, None, 0)]
+
+
+def digest(paths) -> dict:
+    """{path: SHA-256 of its bytes} of the paths that are files."""
+    return {str(p): hashlib.sha256(Path(p).read_bytes()).hexdigest()
+            for p in paths if Path(p).is_file()}
+
+
+def _show_on_stderr(message, category, filename, lineno, file=None, line=None):
+    sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+
+
+def run_robocal(args, inputs=(), cwd=ROOT) -> tuple[int, str, str]:
+    """``robocal ARGS`` run in this process through the console entry point
+    (:func:`robocal._launch.main`, as ``python -m robocal`` runs it), from folder ``cwd``.
+
+    Returns (exit status, stdout, stderr) and asserts what every command line run must keep: an
+    exit status of 0, 1, 2 or 130, no traceback on stderr, and the ``inputs`` files byte for byte
+    as they were. Warnings reach stderr as they would in a fresh process; the caller's signal
+    handlers and working folder are restored afterwards.
+    """
+    argv = [str(a) for a in args]
+    before = digest(inputs)
+    handlers = {s: signal.getsignal(s) for s in _SIGNALS}
+    out, err = io.StringIO(), io.StringIO()
+    here = os.getcwd()
+    os.chdir(cwd)
+    try:
+        with warnings.catch_warnings(), contextlib.redirect_stdout(out), \
+                contextlib.redirect_stderr(err):
+            warnings.filters[:] = _FRESH_FILTERS
+            warnings.showwarning = _show_on_stderr
+            status = _launch.main(argv)
+    finally:
+        os.chdir(here)
+        for s, handler in handlers.items():
+            signal.signal(s, handler)
+        _launch._state.update(phase="import", signalled=0)
+    out, err = out.getvalue(), err.getvalue()
+    assert status in (0, 1, 2, 130), (argv, status, err)
+    assert "Traceback" not in err, (argv, err)
+    assert digest(inputs) == before, f"{argv}: an input file changed"
+    return status, out, err
+
+
+@pytest.fixture(scope="session")
+def cli():
+    """``cli(args, inputs=(), cwd=ROOT) -> (status, stdout, stderr)``: see :func:`run_robocal`."""
+    return run_robocal
 
 
 @pytest.fixture(scope="session")

@@ -8,7 +8,6 @@ stderr, and input files left byte for byte as they were.
 from __future__ import annotations
 
 import codecs
-import hashlib
 import json
 import math
 import os
@@ -23,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import digest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -54,25 +54,11 @@ URDF = """<robot name="two">
 GOOD = URDF.format(axis="0 0 1", mimic="")
 
 
-def _digest(paths) -> dict:
-    return {str(p): hashlib.sha256(Path(p).read_bytes()).hexdigest() for p in paths if Path(p).is_file()}
-
-
-def run_cli(*calls, cwd=ROOT, timeout=120):
-    """Run ``python -m robocal ARGS`` for each ``(args, inputs)`` call at once; returns one
-    (status, stdout, stderr) per call and asserts the issue-9 invariants on each."""
-    before = [_digest(inputs) for _, inputs in calls]
-    procs = [subprocess.Popen([sys.executable, "-m", "robocal", *map(str, args)], cwd=cwd,
-                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-             for args, _ in calls]
-    results = []
-    for proc, (args, inputs), digest in zip(procs, calls, before):
-        out, err = proc.communicate(timeout=timeout)
-        assert proc.returncode in (0, 1, 2, 130), (args, err)
-        assert "Traceback" not in err, (args, err)
-        assert _digest(inputs) == digest, f"{args}: an input file changed"
-        results.append((proc.returncode, out, err))
-    return results
+def run_cli(cli, *calls):
+    """Run ``robocal ARGS`` in-process (the ``cli`` fixture) for each ``(args, inputs)`` call;
+    returns one (status, stdout, stderr) per call. ``cli`` asserts the issue-9 invariants on each:
+    an exit status of 0, 1, 2 or 130, no traceback on stderr, every input file unchanged."""
+    return [cli(args, inputs) for args, inputs in calls]
 
 
 @pytest.fixture(autouse=True)
@@ -323,7 +309,7 @@ def test_check_output_refuses_inputs_and_other_kinds(tmp_path):
     link.symlink_to(plan)
     hard = tmp_path / "hard.json"
     os.link(plan, hard)
-    before = _digest([scenario, plan])
+    before = digest([scenario, plan])
     for out, inputs, kind, match in [
         (scenario, [scenario], "plan", "also an input"),
         (plan, [scenario, plan], "html", "also an input"),
@@ -337,7 +323,7 @@ def test_check_output_refuses_inputs_and_other_kinds(tmp_path):
     ]:
         with pytest.raises(RobocalError, match=match):
             check_output(out, inputs=inputs, kind=kind, option="-o")
-    assert _digest([scenario, plan]) == before
+    assert digest([scenario, plan]) == before
     assert check_output(tmp_path / "new.json", inputs=[scenario, None], kind="plan").name == "new.json"
     assert check_output(plan, inputs=[scenario], kind="plan") == plan  # a plan may replace a plan
 
@@ -503,13 +489,14 @@ def _scenario(tmp_path, name: str, source: str, frame: str = "tool") -> Path:
     return path
 
 
-def test_cli_robot_sources(tmp_path):
+def test_cli_robot_sources(tmp_path, cli):
     urdf = robocal.load_robot("planar2r").urdf_path
     (tmp_path / "arm.xml").write_bytes(Path(urdf).read_bytes())
     missing = _scenario(tmp_path, "missing", str(tmp_path / "nope.urdf"))
     xml = _scenario(tmp_path, "xml", str(tmp_path / "arm.xml"))
     joint = _scenario(tmp_path, "joint", "planar2r", frame="joint2")
     (a, _, err_a), (b, _, err_b), (c, _, err_c) = run_cli(
+        cli,
         (["plan", missing, "-q", "-o", tmp_path / "a.json"], [missing]),
         (["plan", xml, "-q", "-o", tmp_path / "b.json"], [xml, tmp_path / "arm.xml"]),
         (["plan", joint, "-q", "-o", tmp_path / "c.json"], [joint]),
@@ -519,18 +506,17 @@ def test_cli_robot_sources(tmp_path):
     assert c == 2 and "is a joint, not a link" in err_c, err_c
 
 
-def test_cli_unknown_command_and_bad_options(tmp_path, capsys):
+def test_cli_unknown_command_and_bad_options(tmp_path, cli):
     for args in (["robotz"], ["plan"], ["plan", str(tmp_path / "none.toml")], ["--no-such-flag"]):
-        assert _launch.main(args) == 2, args
-        err = capsys.readouterr().err
-        assert err.strip() and "Traceback" not in err, args
-    assert _launch.main(["--version"]) == 0
-    assert capsys.readouterr().out.startswith("robocal ")
+        status, _, err = cli(args)  # and no traceback
+        assert status == 2 and err.strip(), args
+    status, out, _ = cli(["--version"])
+    assert status == 0 and out.startswith("robocal ")
 
 
 # -- outputs, silent wrong results, numbers, unbounded work: the command line ----------------------
 @pytest.fixture(scope="module")
-def cell(tmp_path_factory):
+def cell(tmp_path_factory, cli):
     """A quick 2R scenario, its URDF copied beside it, a candidates file and a complete plan."""
     tmp = tmp_path_factory.mktemp("cell")
     urdf = tmp / "arm.urdf"
@@ -540,13 +526,13 @@ def cell(tmp_path_factory):
     pool = tmp / "pool.toml"
     pool.write_text(scenario.read_text().replace("candidates = 8", 'candidates_file = "poses.csv"'))
     plan = tmp / "plan.json"
-    (status, _, err), = run_cli((["plan", scenario, "-q", "-o", plan], [scenario, urdf]))
+    (status, _, err), = run_cli(cli, (["plan", scenario, "-q", "-o", plan], [scenario, urdf]))
     assert status == 0, err
     (tmp / "notes.txt").write_text("my notes")
     return tmp, scenario, urdf, pool, plan
 
 
-def test_cli_outputs_never_replace_an_input_or_another_kind(cell):
+def test_cli_outputs_never_replace_an_input_or_another_kind(cell, cli):
     tmp, scenario, urdf, pool, plan = cell
     inputs = [scenario, urdf, pool, tmp / "poses.csv", plan, tmp / "notes.txt"]
     cases = [
@@ -563,28 +549,29 @@ def test_cli_outputs_never_replace_an_input_or_another_kind(cell):
         (["plot", plan, "--compare", tmp / "p2.png", "-o", tmp / "p2.png"], "also an input"),
     ]
     (tmp / "p2.png").write_bytes(b"\x89PNG\r\n\x1a\n")
-    results = run_cli(*[(args, inputs + [tmp / "p2.png"]) for args, _ in cases])
+    results = run_cli(cli, *[(args, inputs + [tmp / "p2.png"]) for args, _ in cases])
     for (args, match), (status, _, err) in zip(cases, results):
         assert status == 2 and err.count("\n") == 1, (args, err)
         assert re.search(match, err), (args, err)
     assert not (tmp / "x.jpg").exists()
 
 
-def test_cli_plot_writes_the_format_its_extension_names(cell):
+def test_cli_plot_writes_the_format_its_extension_names(cell, cli):
     tmp, _, _, _, plan = cell
-    results = run_cli(*[(["plot", plan, "-o", tmp / f"e.{ext}"], [plan]) for ext in ("png", "pdf", "svg")])
+    results = run_cli(cli, *[(["plot", plan, "-o", tmp / f"e.{ext}"], [plan])
+                             for ext in ("png", "pdf", "svg")])
     assert [r[0] for r in results] == [0, 0, 0], results
     assert (tmp / "e.png").read_bytes().startswith(b"\x89PNG")
     assert (tmp / "e.pdf").read_bytes().startswith(b"%PDF")
     assert b"<svg" in (tmp / "e.svg").read_bytes()[:400]
 
 
-def test_cli_replacing_a_plan_keeps_its_mode_and_an_interrupted_run_writes_beside(cell):
+def test_cli_replacing_a_plan_keeps_its_mode_and_an_interrupted_run_writes_beside(cell, cli):
     tmp, scenario, urdf, _, plan = cell
     out = tmp / "again.json"
     out.write_bytes(plan.read_bytes())
     out.chmod(0o600)
-    (status, _, err), = run_cli((["plan", scenario, "-q", "-o", out], [scenario, urdf]))
+    (status, _, err), = run_cli(cli, (["plan", scenario, "-q", "-o", out], [scenario, urdf]))
     assert status == 0 and stat.S_IMODE(out.stat().st_mode) == 0o600, err
     # a slow run interrupted by Ctrl-C: the complete plan stays, the partial one goes beside it
     slow = tmp / "slow.toml"
@@ -627,7 +614,7 @@ def _edit(tmp, scenario, name, old, new):
     return path
 
 
-def test_cli_silent_wrong_results_are_refused_or_stated(cell):
+def test_cli_silent_wrong_results_are_refused_or_stated(cell, cli):
     tmp, scenario, urdf, _, plan = cell
     registered = _scenario(tmp, "registered", "planar2r")  # its robot.toml says 100 N
     over = _edit(tmp, registered, "over", "force_max = 100.0", "force_max = 500.0")
@@ -647,6 +634,7 @@ def test_cli_silent_wrong_results_are_refused_or_stated(cell):
     other_frame = _edit(tmp, scenario, "points", "tool_frame = 'tool'",  # a second tool point
                         "tool_frame = 'tool'\ntool_points = [[0.0, 0.0, 0.0], [0.05, 0.0, 0.0]]")
     results = run_cli(
+        cli,
         (["plan", over, "-q", "-o", tmp / "over.json"], [over, urdf]),
         (["plan", allowed, "-q", "-o", tmp / "allowed.json"], [allowed, urdf]),
         (["view", outside, "--html", tmp / "outside.html"], [outside]),
@@ -673,16 +661,16 @@ def test_cli_silent_wrong_results_are_refused_or_stated(cell):
     ("force_directions = 4", "force_directions = 100000000", r"lower \[planner\] candidates \(now 8\) "
                                                             r"or force_directions \(now 100000000\)"),
 ])
-def test_cli_numbers_at_the_edges_and_absurd_effort_get_a_range_error(cell, old, new, match):
+def test_cli_numbers_at_the_edges_and_absurd_effort_get_a_range_error(cell, cli, old, new, match):
     tmp, scenario, urdf, _, _ = cell
     path = _edit(tmp, scenario, f"edge{abs(hash(new))}", old, new)
     t = time.perf_counter()
-    (status, _, err), = run_cli((["plan", path, "-q", "-o", tmp / "edge.json"], [path, urdf]))
+    (status, _, err), = run_cli(cli, (["plan", path, "-q", "-o", tmp / "edge.json"], [path, urdf]))
     assert status == 2 and re.search(match, err), err
     assert time.perf_counter() - t < 60  # refused up front, not after gigabytes
 
 
-def test_cli_encodings_and_binary_files(cell):
+def test_cli_encodings_and_binary_files(cell, cli):
     tmp, scenario, urdf, _, plan = cell
     text = scenario.read_text()
     latin = tmp / "latin.toml"
@@ -697,6 +685,7 @@ def test_cli_encodings_and_binary_files(cell):
     bom_plan.write_bytes(codecs.BOM_UTF8 + plan.read_bytes())
     inputs = [latin, bom, png, binary, bom_plan, urdf]
     results = run_cli(
+        cli,
         (["plan", latin, "-q", "-o", tmp / "l.json"], inputs),
         (["plan", bom, "-q", "-o", tmp / "b.json"], inputs),
         (["plan", png, "-q", "-o", tmp / "p.json"], inputs),
@@ -712,15 +701,16 @@ def test_cli_encodings_and_binary_files(cell):
     assert all("binary file, not text" in r[2] for r in results[3:6])
 
 
-def test_cli_quick_tour_compare_runs_as_written(cell):
+def test_cli_quick_tour_compare_runs_as_written(cell, cli):
     tmp, scenario, urdf, _, plan = cell
     other = tmp / "other.json"
-    (a, _, err_a), = run_cli((["plan", scenario, "-q", "--criterion", "D", "-o", other], [scenario, urdf]))
+    (a, _, err_a), = run_cli(cli, (["plan", scenario, "-q", "--criterion", "D", "-o", other],
+                                   [scenario, urdf]))
     assert a == 0 and json.loads(other.read_text())["criterion"] == "D", err_a
-    (b, out_b, err_b), = run_cli((["plot", plan, "--compare", other, "-o", tmp / "errors.png"],
+    (b, out_b, err_b), = run_cli(cli, (["plot", plan, "--compare", other, "-o", tmp / "errors.png"],
                                   [plan, other]))
     assert b == 0 and "2 curve(s)" in out_b, err_b
-    (c, _, err_c), = run_cli((["plan", scenario, "-q", "--criterion", "T"], [scenario, urdf]))
+    (c, _, err_c), = run_cli(cli, (["plan", scenario, "-q", "--criterion", "T"], [scenario, urdf]))
     assert c == 2 and "invalid choice: 'T'" in err_c
 
 
