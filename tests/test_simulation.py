@@ -171,3 +171,95 @@ def test_cli_simulate(tmp_path):
         assert len(data[key]) == 61
     assert (out / "simulation.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert main(["simulate", str(tmp_path / "plan.json"), "--sources", "nope", "-q"]) == 2
+
+
+def test_prediction_includes_the_unmodelled_error_and_the_floor(combined, kr270):
+    """The predicted column is the plan's evaluate(...) with unmodelled_error and accuracy_floor;
+    closed form for position rows (one sigma_eff for every row): the covariance scales by
+    (sigma^2 / repeats + u^2) / sigma^2 and the floor adds f^2."""
+    from robocal.evaluation import evaluate
+
+    q, w = _design(kr270, 24, 3)
+    test_q = kr270.random_configurations(4, np.random.default_rng(4))
+    test_w = np.tile([0.0, 0.0, 300.0, 0.0, 0.0, 2.0], (4, 1))
+    sigma, u, f = 3e-5, 7e-5, 2e-5
+    plain = robocal.Problem(combined, sigma, test_q, test_w)
+    ev0 = evaluate(combined, q, w, test_q, test_w, sigma)
+    # truths with errors the model lacks: the fit's residual is above sigma and the error above
+    # the noise-only prediction
+    sources = tuple(get_source(n) for n in ("placement", "link_sag", "joint_periodic"))
+    settings = SimulationSettings(trials=6, sources=sources)
+    result = simulate(replace(plain, unmodelled_error=u, accuracy_floor=f), q, w, settings,
+                      seed=1)
+    assert result.noise_ratio.mean() > 1.5
+    assert np.sqrt(np.mean(result.error_norm**2)) > 2 * np.sqrt(np.mean(ev0.rms_error**2))
+    ev = evaluate(combined, q, w, test_q, test_w, sigma, unmodelled_error=u, accuracy_floor=f)
+    np.testing.assert_array_equal(result.predicted_rms_error, ev.rms_error)
+    np.testing.assert_array_equal(result.predicted_noise_rms_error, ev.noise_rms_error)
+    np.testing.assert_array_equal(result.predicted_unmodelled_rms_error, ev.unmodelled_rms_error)
+    np.testing.assert_array_equal(result.predicted_quantile_error, ev.quantile_error(0.95))
+    assert (result.unmodelled_error, result.accuracy_floor) == (u, f)
+    rms0 = ev0.rms_error
+    np.testing.assert_allclose(result.predicted_noise_rms_error, rms0, rtol=1e-9)
+    np.testing.assert_allclose(result.predicted_unmodelled_rms_error,
+                               np.sqrt((rms0 * u / sigma) ** 2 + f**2), rtol=1e-9)
+    # repeats average the tracker's noise, not the unmodelled error nor the floor
+    rep = simulate(replace(plain, unmodelled_error=u, accuracy_floor=f), q, w,
+                   replace(settings, trials=2, repeats=4), seed=1)
+    np.testing.assert_allclose(rep.predicted_rms_error,
+                               np.sqrt(rms0**2 / 4 + (rms0 * u / sigma) ** 2 + f**2), rtol=1e-9)
+    np.testing.assert_allclose(rep.predicted_noise_rms_error, rms0 / 2, rtol=1e-9)
+    # without them: the classic prediction, bit for bit
+    zero = simulate(plain, q, w, replace(settings, trials=2, repeats=4), seed=1)
+    np.testing.assert_array_equal(zero.predicted_rms_error, np.sqrt(np.trace(
+        np.asarray(ev0.covariance) / 4, axis1=1, axis2=2)))
+    np.testing.assert_array_equal(zero.predicted_unmodelled_rms_error, np.zeros(4))
+    np.testing.assert_array_equal(zero.error_norm, rep.error_norm)  # the same trials
+
+
+def test_cli_simulation_file_with_and_without_error_terms(tmp_path, monkeypatch, capsys):
+    """A plan's unmodelled_error and accuracy_floor reach simulation.json (its predicted column
+    is the plan's prediction); at 0 the file is the one of a plan written before the keys."""
+    import json
+
+    from robocal.cli import main
+    from robocal.evaluation import evaluate
+    from robocal.models.stations import robot_model
+
+    scenario = robocal.load_scenario(str(EXAMPLES / "paper_2r_five.toml"))
+    options = replace(scenario.options, refine=False)
+    args = ["simulate", "plan.json", "--trials", "4", "--seed", "3", "-q", "-o", "sim",
+            "--sources", "placement,link_sag,joint_periodic"]
+
+    def run(folder, plan_data):
+        folder.mkdir()
+        (folder / "plan.json").write_text(json.dumps(plan_data))
+        monkeypatch.chdir(folder)
+        assert main(args) == 0
+        return (folder / "sim" / "simulation.json").read_bytes()
+
+    robocal.write_plan(robocal.plan_experiments(scenario.problem, options), tmp_path / "p0.json")
+    zero = json.loads((tmp_path / "p0.json").read_text())
+    assert zero["unmodelled_error"] == 0.0 and zero["accuracy_floor"] == 0.0
+    old = {k: v for k, v in zero.items() if k not in ("unmodelled_error", "accuracy_floor")}
+    text = run(tmp_path / "zero", zero)
+    assert run(tmp_path / "old", old) == text
+    assert b"unmodelled_error" not in text
+    assert "unmodelled_error = 0 mm" in capsys.readouterr().out
+    u, f = 2e-5, 1e-5
+    problem = replace(scenario.problem, unmodelled_error=u, accuracy_floor=f)
+    plan = robocal.plan_experiments(problem, options)
+    robocal.write_plan(plan, tmp_path / "p1.json")
+    data = json.loads(run(tmp_path / "terms", json.loads((tmp_path / "p1.json").read_text())))
+    assert (data["unmodelled_error"], data["accuracy_floor"]) == (u, f)
+    model = robot_model(problem.model)
+    ev = evaluate(model, plan.q, plan.wrench_world if model.uses_wrench else None,
+                  problem.test_q, problem.test_wrench_world, problem.sigma, problem.sigma_rot,
+                  unmodelled_error=u, accuracy_floor=f)
+    assert data["predicted_rms_error"] == ev.rms_error.tolist()
+    assert data["predicted_noise_rms_error"] == ev.noise_rms_error.tolist()
+    assert data["predicted_unmodelled_rms_error"] == ev.unmodelled_rms_error.tolist()
+    np.testing.assert_allclose(data["predicted_rms_error"], plan.evaluation.rms_error, rtol=1e-12)
+    assert min(data["predicted_unmodelled_rms_error"]) >= f
+    assert data["summary"]["max_predicted_rms_error"] > max(
+        json.loads(text)["predicted_rms_error"])
