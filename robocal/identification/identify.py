@@ -50,7 +50,7 @@ from .fit import (
 from .outliers import Outlier, find_outliers, repeatability
 from .residuals import ResidualModel
 from .table import MeasurementTable
-from .unmodelled import UnmodelledEstimate, estimate_unmodelled
+from .unmodelled import UnmodelledEstimate, covariance_parts, estimate_unmodelled
 from .validation import cross_validation_errors, predicted_covariance
 
 OUTLIER_K = 5.0
@@ -98,7 +98,11 @@ class Identification:
             predicted at the test poses (m; m^2), or None without test poses: in the tracker's
             frame (where the part is registered) for models with geometric parameters; the
             compliances' share only for an elasto-static model (its plan assumes the geometry
-            known).
+            known). The total: the parameter error from the tracker's noise and from the
+            unmodelled error at the calibration's poses, plus the accuracy floor (isotropic).
+        predicted_noise_rms_error, predicted_unmodelled_rms_error: its parts, (s,) m, in
+            quadrature (the unmodelled part includes the floor), as a plan's
+            ``predicted.noise_rms_error`` / ``predicted.unmodelled_rms_error``.
         values: identified values of ``model.parameters`` (physical units; dropped ones nominal).
         tool_points: identified tool points, (k, 3), m, tool frame.
         seconds: wall time of the stages. sigma, sigma_rot: the noise the fit was whitened with.
@@ -133,6 +137,8 @@ class Identification:
     sigma: float = 0.0
     sigma_rot: float | None = None
     unmodelled: UnmodelledEstimate | None = None
+    predicted_noise_rms_error: np.ndarray | None = None
+    predicted_unmodelled_rms_error: np.ndarray | None = None
 
     @property
     def predicted_max_rms_error(self) -> float | None:
@@ -146,7 +152,7 @@ def _stats(errors: np.ndarray) -> FitStatistics:
 def identify(model: IdentificationModel, table: MeasurementTable, sigma: float,
              sigma_rot: float | None = None, test_q=None, test_wrench_world=None,
              robust: bool = False, cross_validate: bool = True, outlier_k: float = OUTLIER_K,
-             max_nfev: int = 100) -> Identification:
+             max_nfev: int = 100, workspace_reference: bool = True) -> Identification:
     from threadpoolctl import threadpool_limits
 
     from ..models.stations import robot_model
@@ -154,11 +160,11 @@ def identify(model: IdentificationModel, table: MeasurementTable, sigma: float,
     model = robot_model(model)  # several stations: the frames are this fit's own unknowns
     with threadpool_limits(limits=1, user_api="blas"):  # small matrices: 1 thread is faster
         return _identify(model, table, sigma, sigma_rot, test_q, test_wrench_world, robust,
-                         cross_validate, outlier_k, max_nfev)
+                         cross_validate, outlier_k, max_nfev, workspace_reference)
 
 
 def _identify(model, table, sigma, sigma_rot, test_q, test_wrench_world, robust, cross_validate,
-              outlier_k, max_nfev) -> Identification:
+              outlier_k, max_nfev, workspace_reference) -> Identification:
     import scipy.stats
 
     """Identify ``model``'s parameters and the tracker frame(s) from ``table`` (see module doc).
@@ -171,6 +177,8 @@ def _identify(model, table, sigma, sigma_rot, test_q, test_wrench_world, robust,
         robust: soft-L1 loss instead of least squares.
         cross_validate: run leave-one-experiment-out cross-validation.
         outlier_k: threshold of the outlier report, in sigma.
+        workspace_reference: refer unmodelled_error and accuracy_floor to poses spread over
+            the joint ranges (:mod:`.unmodelled`); False: to the calibration's own poses.
 
     Raises:
         IdentificationError: fewer measured rows than unknowns, the wrong measurement kind, a
@@ -233,8 +241,8 @@ def _identify(model, table, sigma, sigma_rot, test_q, test_wrench_world, robust,
     cv_errors = (cross_validation_errors(R, theta, free, f, Jw, np.sqrt(w), A)
                  if cross_validate else None)
     cv = None if cv_errors is None else _stats(cv_errors)
-    unmodelled = estimate_unmodelled(R, Jw, A, cv_errors, float(np.sqrt(s2)), int(dof), sigma,
-                                     repeatability(table))
+    unmodelled = estimate_unmodelled(R, Jw, A, fw, cv_errors, sigma, repeatability(table),
+                                     workspace_reference)
     seconds["cross_validation"] = time.perf_counter() - t
     applied = R.applied(theta)
     frames = R.frames(theta)
@@ -254,10 +262,17 @@ def _identify(model, table, sigma, sigma_rot, test_q, test_wrench_world, robust,
     for k, c in enumerate(free):
         if c < R.n_frame:
             frame_std[c // 6, c % 6] = std[k]
-    pred_rms = pred_cov = None
+    pred_rms = pred_cov = pred_parts = None
     if test_q is not None:
-        pred_cov = predicted_covariance(R, theta, free, cov, test_q, test_wrench_world)
+        noise_cov, unmodelled_cov = covariance_parts(R, Jw, A, unmodelled, sigma)
+        pred_noise = predicted_covariance(R, theta, free, noise_cov, test_q, test_wrench_world)
+        pred_unmodelled = predicted_covariance(R, theta, free, unmodelled_cov, test_q,
+                                               test_wrench_world)
+        floor2 = (unmodelled.accuracy_floor or 0.0) ** 2
+        pred_cov = pred_noise + pred_unmodelled + floor2 / 3 * np.eye(3)  # isotropic floor
         pred_rms = np.sqrt(np.trace(pred_cov, axis1=1, axis2=2))
+        pred_parts = (np.sqrt(np.trace(pred_noise, axis1=1, axis2=2)),
+                      np.sqrt(np.trace(pred_unmodelled, axis1=1, axis2=2) + floor2))
     seconds["total"] = time.perf_counter() - t_start
     _, v, _ = R.split(theta)
     return Identification(
@@ -265,7 +280,7 @@ def _identify(model, table, sigma, sigma_rot, test_q, test_wrench_world, robust,
         before, _stats(point_errors), cv, point_errors, float(np.sqrt(s2)), chi2, int(dof),
         float(scipy.stats.chi2.sf(chi2, dof)), tuple(pairs[:10]), outliers,
         repeatability(table), pred_rms, pred_cov, v.copy(), np.array(applied.robot.tool_points),
-        seconds, float(sigma), sigma_rot, unmodelled)
+        seconds, float(sigma), sigma_rot, unmodelled, *(pred_parts or (None, None)))
 
 
 __all__ = ["OUTLIER_K", "ROBUST_SCALE", "FitStatistics", "Identification", "IdentificationError",

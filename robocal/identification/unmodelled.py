@@ -1,21 +1,42 @@
 """Estimating ``unmodelled_error`` and ``accuracy_floor`` from one calibration's residuals and
 cross-validation (see :mod:`robocal.unmodelled_error` for what they mean in the predictions).
 
-* **unmodelled_error** u (m per measured coordinate): the residual scatter above the tracker's
-  repeatability. With ``s^2 = chi^2 / dof * sigma^2`` the residual variance per coordinate after
-  the fit (the fit's degrees of freedom accounted for) and ``r`` the tracker's repeatability
-  (the pooled scatter of repeated measurements when the table has repeats, else the scenario's
-  sigma), ``u^2 = max(0, s^2 - r^2)``; its standard error from the chi-square law,
-  ``std(s^2) = s^2 sqrt(2 / dof)``.
-* **accuracy_floor** f (m, 3-D RMS at a pose): the held-out error left after propagation. Each
-  experiment e predicted by the fit without it (leave-one-experiment-out) misses its measured
-  points by noise (``k r^2`` per point, k measured coordinates), the propagated estimation error
-  of that fit (``sigma_eff^2 trace(J_e A_e^-1 J_e^T)`` per experiment, ``A_e`` the information
-  without e, ``sigma_eff^2 = r^2 + u^2``) and what no parameter value removes at that pose: f^2 is
-  the mean over experiments of the rest, its standard error the scatter of that mean.
+What the model cannot express is a function of the pose, d(q) (link sag, gear and encoder
+errors...): the same at every repeat of a target, different from pose to pose. Over poses it acts
+like noise of variance u^2 per measured coordinate (``unmodelled_error``), and at a new pose it is
+an error of mean square f^2 = E|d|^2 (``accuracy_floor``, 3-D) that no parameter value removes.
+With the fit's whitened Jacobian ``Jw`` (rows whitened by the scenario's sigma), ``C = (Jw^T
+Jw)^-1`` and the hat matrix ``H = Jw C Jw^T``:
 
-Both are 0 when the data show no more than the tracker's noise. ``significant`` says when the data
-show errors the model does not have (u^2 above twice its standard error).
+* **the tracker's scatter** r: the pooled scatter of repeated measurements of a target when the
+  table has repeats; else the scenario's sigma, but not above the residual scatter (without repeats
+  the data cannot tell the tracker's noise from pose-to-pose errors).
+* **unmodelled_error** u (m per coordinate): the residuals ``e = (I - H) eps`` of the position rows
+  P have, exactly for a linear fit, ``E|P e|^2 = tr(P (I-H) D0 (I-H) P) + u^2/sigma^2 tr(P (I-H) B
+  (I-H) P)``, D0 the whitened noise variance of each row (``r^2/sigma^2`` on position rows, 1 on
+  orientation rows), B the correlation of d (1 between the repeats of one target's coordinate: d
+  does not change between repeats, so the fit absorbs a repeated error more than a white one).
+  Both traces, and their share per experiment, cost O(rows x unknowns^2). Solved for u^2; for
+  positions without repeats this is ``s^2 - r^2`` with ``s^2 = chi^2/dof sigma^2``.
+* **accuracy_floor** f (m, 3-D RMS at a pose): leave-one-experiment-out (exact for the linearised
+  fit: the one Gauss-Newton step of :func:`.validation.cross_validation_errors`), each held-out
+  point misses by noise (k r^2, k measured coordinates), by the fold's propagated estimation error
+  (``sigma^2 tr(P_e J_e C_e M_-e C_e J_e^T P_e)``, ``C_e`` the fold's inverse information and
+  ``M_-e`` the covariance of its whitened data, noise and d) and by d at that pose: what remains,
+  averaged over the experiments and scaled by 3/k, is f^2.
+* **workspace reference**: u^2 and f^2 are means over the calibration's poses, and |d(q)|^2
+  varies several-fold between poses (an arm at full reach sags most): 30 random poses give f with
+  some 10-15 % scatter. The tool point's sensitivity to joint errors, ``g(q) = |dp/dq|_F^2``, is
+  known at every pose and follows |d|^2 (correlation 0.6-0.8 on the simulated arms): the
+  regression estimator ``mean(y) - beta (mean(g) - g_ref)`` (beta >= 0 fitted over the
+  experiments, g_ref the mean of g over ``REFERENCE_POSES`` configurations drawn uniformly inside
+  the joint limits) removes that share of the scatter and refers both values to poses spread over
+  the joint ranges (a property of the robot, which is what robot.toml stores) instead of to the
+  calibration's own poses.
+
+Standard errors come from the scatter of the per-experiment terms (the poses are the sample:
+this includes the pose-to-pose scatter, not only the noise); f's from its regression residuals.
+``significant``: u^2 above twice its standard error.
 """
 
 from __future__ import annotations
@@ -24,6 +45,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+
+REFERENCE_POSES = 512
+"""Configurations (uniform inside the joint limits, seed 0) the workspace reference is taken over."""
 
 
 @dataclass(frozen=True)
@@ -34,9 +58,14 @@ class UnmodelledEstimate:
         unmodelled_error, unmodelled_error_std: u and its standard error, m per coordinate.
         accuracy_floor, accuracy_floor_std: f and its standard error, m (None without
             cross-validation).
-        residual_std: residual scatter per coordinate after the fit, m.
+        residual_std: residual scatter per coordinate after the fit (position rows), m.
         repeatability: the tracker's scatter used, m; from_repeats: measured from repeats.
         significant: the residuals exceed the repeatability beyond their uncertainty.
+        experiments: the number of experiments the estimate is a mean over.
+        workspace: the values refer to poses spread over the joint ranges (the workspace
+            reference of the module docstring was applied).
+        fit_unmodelled_error: u at this calibration's own poses (no workspace reference): what
+            drives this fit's parameter error (:func:`covariance_parts`), m.
     """
 
     unmodelled_error: float
@@ -47,6 +76,9 @@ class UnmodelledEstimate:
     repeatability: float
     from_repeats: bool
     significant: bool
+    experiments: int = 0
+    workspace: bool = False
+    fit_unmodelled_error: float = 0.0
 
 
 def _root(value: float, std: float) -> tuple[float, float]:
@@ -55,72 +87,174 @@ def _root(value: float, std: float) -> tuple[float, float]:
     return x, (std / (2 * x) if x > 0 else math.sqrt(max(std, 0.0)))
 
 
-def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, cv_errors: np.ndarray | None,
-                        noise_ratio: float, dof: int, sigma: float,
-                        repeatability: tuple[float, int] | None) -> UnmodelledEstimate:
+def sensitivity(robot, q: np.ndarray) -> np.ndarray:
+    """g(q) = mean over the tool points of |d p / d q|_F^2 (position part), (N,), m^2/rad^2."""
+    from ..models.kinematics import chain_kinematics
+
+    J = chain_kinematics(robot, np.atleast_2d(q)).point_jacobian_world[:, :, :3, :]
+    return np.einsum("nkij,nkij->n", J, J) / J.shape[1]
+
+
+def _regression_mean(y: np.ndarray, g: np.ndarray | None, g_ref: float | None
+                     ) -> tuple[float, float, bool]:
+    """Mean of y (per-experiment terms) and its standard error; with g, the regression
+    estimator referred to g_ref (beta >= 0; module docstring)."""
+    n = len(y)
+    if n < 2:
+        return float(np.mean(y)), 0.0, False
+    plain, plain_std = float(np.mean(y)), float(np.std(y, ddof=1) / math.sqrt(n))
+    if g is None or n < 4 or np.ptp(g) <= 0:
+        return plain, plain_std, False
+    gc = g - g.mean()
+    beta = max(float(gc @ (y - plain) / (gc @ gc)), 0.0)
+    value = plain - beta * (float(g.mean()) - g_ref)
+    rest = y - beta * gc
+    return value, float(np.sqrt(np.sum((rest - rest.mean()) ** 2) / (n - 2) / n)), True
+
+
+def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
+                        cv_errors: np.ndarray | None, sigma: float,
+                        repeatability: tuple[float, int] | None, workspace: bool = True
+                        ) -> UnmodelledEstimate:
     """The estimate (module docstring).
 
     Args:
         R: the fit's :class:`~robocal.identification.residuals.ResidualModel`.
-        Jw: Jacobian of the free unknowns whitened by sigma, (rows, u); A = Jw^T Jw.
-        cv_errors: leave-one-experiment-out 3-D error of every entry in experiment order, m
-            (None: not run).
-        noise_ratio: residual std / sigma; dof: the fit's degrees of freedom.
+        Jw: Jacobian of the free unknowns whitened by sigma (robust weights applied), (rows, u);
+            A = Jw^T Jw. fw: the whitened (weighted) residuals, (rows,).
+        cv_errors: leave-one-experiment-out error of every entry in experiment order, m
+            (3-D; |distance| for a distance measurement; None: not run).
         sigma: the scenario's tracker noise, m. repeatability: (std m, groups) or None.
+        workspace: refer the values to poses spread over the joint ranges (module docstring).
     """
-    rep = float(repeatability[0]) if repeatability is not None else float(sigma)
-    s2 = (noise_ratio * sigma) ** 2
-    u2 = s2 - rep**2
-    u2_std = s2 * math.sqrt(2.0 / max(dof, 1))
+    table = R.table
+    rows, E = R.rows_per_entry, len(table)
+    k = 1 if table.kind == "distance" else 3
+    pos, _, _, _ = _structure(R, Jw, 1.0)
+    C = np.linalg.inv(A)
+    W = Jw @ C                                      # (rows, u)
+    h = np.einsum("iu,iu->i", W, Jw)                # leverages
+    ss_p = float(np.sum(fw[pos] ** 2))
+    dof_p = float(np.sum(pos)) - float(np.sum(h[pos]))
+    residual2 = sigma**2 * ss_p / max(dof_p, 1e-12)
+    if repeatability is not None:
+        rep = float(repeatability[0])
+    else:
+        rep = min(float(sigma), math.sqrt(residual2))
+    pos, group, D0, Sg = _structure(R, Jw, (rep / sigma) ** 2)
+    M0 = Jw.T @ (D0[:, None] * Jw)
+    Mb = Sg.T @ Sg
+    a = D0 * (1 - 2 * h) + np.einsum("iu,uv,iv->i", W, M0, W)       # E e_i^2 from the noise
+    cross = np.zeros(len(fw))
+    cross[pos] = np.einsum("iu,iu->i", W[pos], Sg[group[pos]])
+    b = 1 - 2 * cross + np.einsum("iu,uv,iv->i", W, Mb, W)          # ... per unit u^2/sigma^2
+    experiment = np.repeat(np.array(table.experiment, dtype=object), rows)
+    ids = table.experiments
+    Y = np.array([np.sum((fw**2 - a)[pos & (experiment == x)]) for x in ids]) * sigma**2
+    B = np.array([np.sum(b[pos & (experiment == x)]) for x in ids])
+    g = g_ref = None
+    if workspace and len(ids) >= 4:
+        robot = R.model.robot
+        first = [int(np.flatnonzero(np.array(table.experiment, dtype=object) == x)[0])
+                 for x in ids]
+        g = sensitivity(robot, table.q[first])
+        g_ref = float(np.mean(sensitivity(
+            robot, robot.random_configurations(REFERENCE_POSES, np.random.default_rng(0)))))
+    # u^2 = sum Y / sum B as a mean of per-experiment terms (ratio estimator)
+    u2_plain = float(np.sum(Y) / np.sum(B))
+    terms = (Y - u2_plain * B) / np.mean(B) + u2_plain
+    u2, u2_std, used = _regression_mean(terms, g, g_ref)
     u, u_std = _root(u2, u2_std)
-    significant = u2 > 2 * u2_std
+    significant = u2_plain > 2 * max(float(np.std(terms, ddof=1) / math.sqrt(len(terms)))
+                                     if len(terms) > 1 else 0.0, 1e-300)
     floor = floor_std = None
     if cv_errors is not None:
-        rows = R.rows_per_entry
-        k = 1 if R.table.kind == "distance" else 3
-        eff2 = rep**2 + max(u2, 0.0)
-        experiment = np.array(R.table.experiment, dtype=object)
+        u2_fold = max(u2_plain, 0.0) / sigma**2  # d at these poses drives the folds' error
         rest, start = [], 0
-        for e in R.table.experiments:
-            entries = np.flatnonzero(experiment == e)
+        entry_exp = np.array(table.experiment, dtype=object)
+        for x in ids:
+            entries = np.flatnonzero(entry_exp == x)
             idx = (entries[:, None] * rows + np.arange(rows)).ravel()
-            Je = Jw[idx]
-            Ae = A - Je.T @ Je
+            Je, pe = Jw[idx], pos[idx]
+            groups_e = np.unique(group[idx][pe])
+            M = (M0 - Je.T @ (D0[idx][:, None] * Je)
+                 + u2_fold * (Mb - Sg[groups_e].T @ Sg[groups_e]))
             try:
-                propagated = eff2 * float(np.trace(Je @ np.linalg.solve(Ae, Je.T)))
+                Ce = np.linalg.inv(A - Je.T @ Je)
+                Wp = Je[pe] @ Ce
+                propagated = sigma**2 * float(np.einsum("iu,uv,iv->", Wp, M, Wp))
             except np.linalg.LinAlgError:
                 propagated = 0.0
-            if R.table.kind == "pose":  # position rows only: 3 of every 6
-                propagated *= 0.5
             err = cv_errors[start : start + len(entries)]
             start += len(entries)
-            rest.append(float(np.mean(err**2)) - k * rep**2 - propagated / len(entries))
-        rest = np.array(rest)
-        f2_std = float(np.std(rest, ddof=1) / math.sqrt(len(rest))) if len(rest) > 1 else 0.0
-        floor, floor_std = _root(float(np.mean(rest)), f2_std)
-    return UnmodelledEstimate(u, u_std, floor, floor_std, math.sqrt(s2), rep,
-                              repeatability is not None, bool(significant))
+            rest.append((float(np.mean(err**2)) - k * rep**2 - propagated / len(entries))
+                        * 3.0 / k)
+        f2, f2_std, used_f = _regression_mean(np.array(rest), g, g_ref)
+        used = used and used_f
+        floor, floor_std = _root(f2, f2_std)
+    return UnmodelledEstimate(u, u_std, floor, floor_std, math.sqrt(residual2), rep,
+                              repeatability is not None, bool(significant), len(ids),
+                              bool(used), math.sqrt(max(u2_plain, 0.0)))
+
+
+def covariance_parts(R, Jw: np.ndarray, A: np.ndarray, est: UnmodelledEstimate, sigma: float
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """This fit's parameter covariance split into the tracker's noise (``C M0 C``) and the
+    unmodelled error at its poses (``u^2/sigma^2 C Mb C``, u = ``est.fit_unmodelled_error``),
+    free unknowns, whitened units as ``noise_ratio^2 A^-1`` (module docstring)."""
+    pos, group, D0, Sg = _structure(R, Jw, (est.repeatability / sigma) ** 2)
+    C = np.linalg.inv(A)
+    noise = C @ (Jw.T @ (D0[:, None] * Jw)) @ C
+    unmodelled = (est.fit_unmodelled_error / sigma) ** 2 * (C @ (Sg.T @ Sg) @ C)
+    return noise, unmodelled
+
+
+def _structure(R, Jw: np.ndarray, rho: float):
+    """Position-row mask, the d group of each position row (-1 elsewhere), D0 and the group
+    sums of Jw's rows."""
+    table = R.table
+    rows, E = R.rows_per_entry, len(table)
+    k = 1 if table.kind == "distance" else 3
+    pos = np.zeros((E, rows), dtype=bool)
+    pos[:, :k] = True
+    pos = pos.ravel()
+    key: dict = {}
+    group = np.full(len(pos), -1)
+    for e in range(E):
+        for c in range(k):
+            group[e * rows + c] = key.setdefault(
+                (table.experiment[e], int(table.target[e]), table.station[e], c), len(key))
+    Sg = np.zeros((len(key), Jw.shape[1]))
+    np.add.at(Sg, group[pos], Jw[pos])
+    return pos, group, np.where(pos, rho, 1.0), Sg
 
 
 def describe_estimate(est: UnmodelledEstimate) -> list[str]:
     """Lines of the printed report."""
     where = ("measured repeatability" if est.from_repeats else "the scenario's sigma (no "
              "repeated measurements)")
+    over = ("poses spread over the joint ranges" if est.workspace else
+            "the calibration's poses")
     lines = [f"unmodelled error: {est.unmodelled_error * 1e3:.4f} +- "
              f"{est.unmodelled_error_std * 1e3:.4f} mm per coordinate (residual scatter "
              f"{est.residual_std * 1e3:.4f} mm against {where} {est.repeatability * 1e3:.4f} mm)"]
     if est.accuracy_floor is not None:
         lines.append(f"accuracy floor: {est.accuracy_floor * 1e3:.4f} +- "
-                     f"{est.accuracy_floor_std * 1e3:.4f} mm RMS at any pose (held-out error "
+                     f"{est.accuracy_floor_std * 1e3:.4f} mm RMS at a pose (held-out error "
                      "left after propagating noise and estimation error)")
+    lines.append(f"  both for {over}; the +- is the scatter of a mean over "
+                 f"{est.experiments} experiments (poses differ: a new calibration's figure "
+                 "varies by about that much)")
     if est.significant:
         lines.append("the data show errors the model does not have (gravity sag, gear or "
-                     "encoder errors, temperature...): robot.toml carries unmodelled_error and "
-                     "accuracy_floor, so the next plan for this robot predicts them")
+                     "encoder errors, temperature...): the residuals exceed the tracker's "
+                     "scatter. robot.toml carries unmodelled_error and accuracy_floor, so the "
+                     "next plan for this robot predicts them")
     else:
         lines.append("the residuals are consistent with the tracker's noise: no error beyond "
                      "the model is visible in these data")
     return lines
 
 
-__all__ = ["UnmodelledEstimate", "describe_estimate", "estimate_unmodelled"]
+__all__ = ["REFERENCE_POSES", "UnmodelledEstimate", "covariance_parts", "describe_estimate",
+           "estimate_unmodelled", "sensitivity"]
