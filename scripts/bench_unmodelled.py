@@ -1,0 +1,125 @@
+"""How well one calibration predicts the next: unmodelled_error and accuracy_floor estimated by
+``robocal identify`` from one simulated calibration of a truth with errors the model lacks (link
+sag, joint-periodic gear/encoder errors), then the next calibration's RMS error at held-out poses
+predicted (``robocal.evaluate`` with the estimated terms) against the realised one.
+
+Per seed: one truth (``draw_truth(reference, sources, seed)``), a first calibration at random
+poses (``--poses``), identified with cross-validation; a next calibration at other random poses
+(:func:`robocal.simulation.trial.run_trial`, the code behind ``robocal simulate``) and its error at
+``--test-poses`` held-out poses. Prints per seed the estimates (workspace reference on and off, in
+the same run), the predicted and realised RMS and their ratio, then the fraction of seeds within
+25 %. ``--oracle`` adds what a perfect estimate would predict (the truth's own unmodelled error,
+from a noise-free fit over 300 poses, at 1000 poses): the next calibration's own scatter.
+
+    python scripts/bench_unmodelled.py --seeds 30
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+import robocal
+from robocal.identification import identify, simulate_measurements
+from robocal.measurements import get_measurement
+from robocal.models import build_model
+from robocal.simulation.source import get_source
+from robocal.simulation.trial import TrialSetup, run_trial
+from robocal.simulation.truth import draw_truth, reference_model
+
+SOURCES = ("placement", "tool_point", "link_sag", "joint_periodic")
+
+
+def zeros(q):
+    return np.zeros((len(q), 6))
+
+
+def oracle_floor(model, reference, sources, seed: int, sigma: float) -> float:
+    """The truth's mean square unmodelled error (3-D, m^2): a noise-free fit over 300 poses,
+    its error at 1000 others."""
+    robot = model.robot
+    rng = np.random.default_rng([seed, 50])
+    q, tq = robot.random_configurations(300, rng), robot.random_configurations(1000, rng)
+    setup = TrialSetup(model, reference, sources, q, zeros(q), tq, zeros(tq), sigma * 1e-4,
+                       None, 1, seed)
+    return float(np.mean(np.sum(run_trial(setup, 0).after ** 2, axis=1)))
+
+
+def one_seed(model, reference, sources, seed: int, poses: int, test_poses: int, sigma: float,
+             oracle: bool) -> dict:
+    robot = model.robot
+    truth = draw_truth(reference, sources, seed, 0)
+    q1 = robot.random_configurations(poses, np.random.default_rng([seed, 1]))
+    table = simulate_measurements(truth, q1, zeros(q1), sigma, np.random.default_rng([seed, 2]))
+    est = {w: identify(model, table, sigma, workspace_reference=w).unmodelled
+           for w in (True, False)}
+    q2 = robot.random_configurations(poses, np.random.default_rng([seed, 3]))
+    tq = robot.random_configurations(test_poses, np.random.default_rng([seed, 4]))
+    after = run_trial(TrialSetup(model, reference, sources, q2, zeros(q2), tq, zeros(tq), sigma,
+                                 None, 1, seed), 0).after
+    realised = float(np.sqrt(np.mean(np.sum(after**2, axis=1))))
+
+    def predicted(u, f):
+        ev = robocal.evaluate(model, q2, zeros(q2), tq, zeros(tq), sigma, unmodelled_error=u,
+                              accuracy_floor=f)
+        return float(np.sqrt(np.mean(ev.rms_error**2)))
+
+    out = {"seed": seed, "realised": realised, "est": est,
+           "ratio": {w: predicted(e.unmodelled_error, e.accuracy_floor) / realised
+                     for w, e in est.items()}}
+    if oracle:
+        f2 = oracle_floor(model, reference, sources, seed, sigma)
+        out["oracle_floor"] = np.sqrt(f2)
+        out["ratio"]["oracle"] = predicted(np.sqrt(f2 / 3), np.sqrt(f2)) / realised
+    return out
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--robot", default="fanuc_m710ic_50")
+    parser.add_argument("--model", default="geometric")
+    parser.add_argument("--seeds", type=int, default=30)
+    parser.add_argument("--first-seed", type=int, default=0)
+    parser.add_argument("--poses", type=int, default=30, help="poses of each calibration")
+    parser.add_argument("--test-poses", type=int, default=200)
+    parser.add_argument("--sigma", type=float, default=2e-5, help="tracker noise, m")
+    parser.add_argument("--oracle", action="store_true")
+    args = parser.parse_args(argv)
+    robot = robocal.load_robot(args.robot)
+    model = build_model(robot, args.model, get_measurement("position"), 0, 1.0)
+    reference = reference_model(model)
+    sources = tuple(get_source(n) for n in SOURCES)
+    print(f"{args.robot}, {args.model} model, {args.poses} poses per calibration, "
+          f"{args.test_poses} held-out poses, sigma {args.sigma * 1e3:g} mm; um = micrometres")
+    print("seed   u_ws    f_ws +- std   u_cal  f_cal  realised | ratio ws  cal" +
+          ("  oracle" if args.oracle else ""))
+    ratios: dict = {}
+    z = []
+    for seed in range(args.first_seed, args.first_seed + args.seeds):
+        r = one_seed(model, reference, sources, seed, args.poses, args.test_poses, args.sigma,
+                     args.oracle)
+        ws, cal = r["est"][True], r["est"][False]
+        line = (f"{seed:4d} {ws.unmodelled_error * 1e6:6.1f} {ws.accuracy_floor * 1e6:7.1f} +- "
+                f"{ws.accuracy_floor_std * 1e6:5.1f} {cal.unmodelled_error * 1e6:6.1f} "
+                f"{cal.accuracy_floor * 1e6:6.1f} {r['realised'] * 1e6:9.1f} | "
+                f"{r['ratio'][True]:8.2f} {r['ratio'][False]:4.2f}")
+        if args.oracle:
+            line += f"  {r['ratio']['oracle']:6.2f}"
+            z.append((ws.accuracy_floor - r["oracle_floor"]) / max(ws.accuracy_floor_std, 1e-12))
+        print(line, flush=True)
+        for key, value in r["ratio"].items():
+            ratios.setdefault(key, []).append(value)
+    names = {True: "workspace reference", False: "calibration poses", "oracle": "oracle"}
+    for key, values in ratios.items():
+        v = np.array(values)
+        print(f"{names[key]:>20}: ratio predicted/realised mean {v.mean():.3f}, sd {v.std():.3f}, "
+              f"within 25 %: {np.mean(np.abs(v - 1) <= 0.25):.0%} of {len(v)}")
+    if z:
+        print(f"(f_ws - oracle f) / f_ws std: mean {np.mean(z):+.2f}, sd {np.std(z):.2f} "
+              "(an honest std gives sd ~1)")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
