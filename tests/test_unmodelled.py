@@ -89,32 +89,95 @@ def test_pure_noise_shows_nothing_beyond_the_model(arm):
     assert est.from_repeats and est.repeatability == pytest.approx(SIGMA, rel=0.2)
 
 
-def test_next_calibration_predicted_within_25_percent(arm):
-    """Truths with link sag and joint-periodic errors; u and f from one calibration; the next
-    calibration (other poses) predicted at 40 held-out poses against the realised error, pooled
-    over three robots (per robot the ratio varies with the draw: 0.70-1.20 measured)."""
+def test_repeated_targets_share_the_unmodelled_error(arm):
+    """A pose-to-pose error the model lacks, the same at every repeat of a target (white over
+    targets, u per coordinate): the fit absorbs a repeated error more than a white one, and the
+    repeat-group correction recovers u; the floor is E|d|^2 = 3 u^2 (module closed forms)."""
+    import dataclasses
+
+    robot, model = arm
+    ref = reference_model(model)
+    truth = draw_truth(ref, (get_source("placement"), get_source("tool_point")), 4, 0)
+    u_true, repeats = 5e-5, 10
+    found, floors = [], []
+    for seed in range(4):
+        rng = np.random.default_rng([seed, 9])
+        q = draw(robot, rng, 30)
+        table = simulate_measurements(truth, q, zeros(q), SIGMA, rng, repeats=repeats)
+        d = np.repeat(u_true * rng.normal(size=(len(q), 3)), repeats, axis=0)
+        table = dataclasses.replace(table, position_tracker=table.position_tracker + d)
+        est = identify(model, table, SIGMA, workspace_reference=False).unmodelled
+        assert est.from_repeats and est.repeatability == pytest.approx(SIGMA, rel=0.1)
+        assert est.significant
+        found.append((est.unmodelled_error**2 - u_true**2) / (2 * est.unmodelled_error
+                                                                * est.unmodelled_error_std))
+        floors.append((est.accuracy_floor**2 - 3 * u_true**2) / (2 * est.accuracy_floor
+                                                                 * est.accuracy_floor_std))
+    # in units of the stated standard errors, mean of 4 (sd 0.5 if unbiased): +0.39 and +0.13
+    # measured; the uncorrected s^2 - r^2 (repeats counted as independent) gives -1.7
+    assert abs(np.mean(found)) < 1.0 and max(abs(x) for x in found) < 3.5, found
+    assert abs(np.mean(floors)) < 1.0 and max(abs(x) for x in floors) < 3.5, floors
+
+
+def test_identify_predicts_its_parts(arm):
+    """identify's own prediction: total^2 = noise^2 + unmodelled^2 at every test pose, the
+    unmodelled part at least the floor; the report carries the parts."""
+    from robocal.identification.report import format_report, report_dict
+
     robot, model = arm
     ref = reference_model(model)
     sources = tuple(get_source(n) for n in ("placement", "tool_point", "link_sag",
                                             "joint_periodic"))
-    rng = np.random.default_rng(5)
-    predicted, realised, noise_only = [], [], []
-    for seed in range(3):
-        q1, q2, tq = draw(robot, rng, 30), draw(robot, rng, 30), draw(robot, rng, 40)
+    rng = np.random.default_rng(8)
+    q, tq = draw(robot, rng, 30), draw(robot, rng, 6)
+    table = simulate_measurements(draw_truth(ref, sources, 2, 0), q, zeros(q), SIGMA, rng)
+    ident = identify(model, table, SIGMA, test_q=tq, test_wrench_world=zeros(tq))
+    total, noise, unm = (ident.predicted_rms_error, ident.predicted_noise_rms_error,
+                         ident.predicted_unmodelled_rms_error)
+    np.testing.assert_allclose(noise**2 + unm**2, total**2, rtol=1e-10)
+    assert np.all(unm >= ident.unmodelled.accuracy_floor) and np.all(unm > 3 * noise)
+    data = report_dict(ident, "fanuc")
+    np.testing.assert_allclose(data["predicted"]["unmodelled_rms_error"], unm, rtol=1e-12)
+    assert data["unmodelled_significant"] is True
+    assert "the data show errors the model does not have" in format_report(ident, "fanuc")
+
+
+def test_next_calibration_predicted_within_25_percent(arm):
+    """Truths with link sag and joint-periodic errors; u and f estimated by identify from one
+    calibration (30 random poses); the next calibration (30 other poses, run_trial) predicted at
+    200 held-out poses against its realised RMS, per robot.
+
+    Measured (scripts/bench_unmodelled.py, seeds 0-29): ratio predicted/realised mean 0.99, sd
+    0.12, 28 of 30 within 25 % (ABB IRB 6700, 12 seeds: mean 1.06, sd 0.11, 12 of 12). A perfect
+    estimate (the truth's own unmodelled error) still scatters by sd 0.07: the next
+    calibration's own parameter error and poses. Of seeds 0-9 two miss: seed 5 (0.72; the
+    next calibration realised 198 um where this robot's calibrations give 150-175 um) and seed
+    7 (0.75; the first calibration's poses under-represent the sag). With 93 % per seed, 8 of
+    10 or more happen with probability 0.97."""
+    robot, model = arm
+    ref = reference_model(model)
+    sources = tuple(get_source(n) for n in ("placement", "tool_point", "link_sag",
+                                            "joint_periodic"))
+    ratios, noise_only = [], []
+    for seed in range(10):
         truth = draw_truth(ref, sources, seed, 0)
-        table = simulate_measurements(truth, q1, zeros(q1), SIGMA, np.random.default_rng([seed, 1]))
+        q1 = robot.random_configurations(30, np.random.default_rng([seed, 1]))
+        table = simulate_measurements(truth, q1, zeros(q1), SIGMA, np.random.default_rng([seed, 2]))
         est = identify(model, table, SIGMA).unmodelled
         assert est.significant  # the data show errors the model lacks
+        q2 = robot.random_configurations(30, np.random.default_rng([seed, 3]))
+        tq = robot.random_configurations(200, np.random.default_rng([seed, 4]))
         after = run_trial(TrialSetup(model, ref, sources, q2, zeros(q2), tq, zeros(tq), SIGMA,
                                      None, 1, seed), 0).after
-        realised.append(np.mean(np.sum(after**2, axis=1)))
+        realised = np.sqrt(np.mean(np.sum(after**2, axis=1)))
         ev = evaluate(model, q2, zeros(q2), tq, zeros(tq), SIGMA,
                       unmodelled_error=est.unmodelled_error, accuracy_floor=est.accuracy_floor)
-        predicted.append(np.mean(ev.rms_error**2))
-        noise_only.append(np.mean(ev.noise_rms_error**2))
-    ratio = np.sqrt(np.mean(predicted) / np.mean(realised))
-    assert abs(ratio - 1) <= 0.25, ratio
-    assert np.sqrt(np.mean(noise_only) / np.mean(realised)) < 0.5  # without them: far too low
+        ratios.append(np.sqrt(np.mean(ev.rms_error**2)) / realised)
+        noise_only.append(np.sqrt(np.mean(ev.noise_rms_error**2)) / realised)
+    ratios = np.array(ratios)
+    assert np.sum(np.abs(ratios - 1) <= 0.25) >= 8, ratios.round(2)
+    assert abs(np.mean(ratios) - 1) < 0.1, ratios.round(2)
+    assert max(noise_only) < 0.3  # without the terms: far too low
 
 
 def test_a_calibrated_folder_gives_the_scenario_its_terms(tmp_path):

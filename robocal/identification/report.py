@@ -21,11 +21,16 @@
     repeatability     {std (m, per coordinate), groups} of repeated measurements, or null
     unmodelled_error  {value, std} m per coordinate: residual scatter above the tracker's
                       repeatability; accuracy_floor {value, std} m: held-out error left after
-                      propagation (null without cross-validation); unmodelled_significant: the
-                      data show errors the model does not have (robocal.identification.unmodelled)
+                      propagation (null without cross-validation); both for poses spread over
+                      the joint ranges, std the scatter of a mean over the experiments;
+                      unmodelled_significant: the data show errors the model does not have
+                      (robocal.identification.unmodelled)
     predicted         {rms_error (m, per test pose), max_rms_error (m), covariance (3x3 m^2 per
                       test pose)} at the scenario's test poses with the identified parameters'
-                      covariance (as in a plan file); quantile (0.95), quantile_error (m per
+                      covariance plus the accuracy floor (as in a plan file); noise_rms_error,
+                      unmodelled_rms_error (m per test pose): its parts in quadrature, from the
+                      tracker's noise and from what the model cannot express (its propagation
+                      through this fit, and the floor); quantile (0.95), quantile_error (m per
                       test pose: the radius the error stays within with that probability),
                       max_quantile_error (m)
     robot, model, measurement, sigma, sigma_rot, robust, measurements {file, points, experiments,
@@ -73,6 +78,8 @@ def report_dict(ident: Identification, robot_source: str, measurements_file: str
         quantile_error = np.atleast_1d(error_norm_quantile(ident.predicted_covariance, 0.95))
         predicted = {"rms_error": _floats(ident.predicted_rms_error),
                      "max_rms_error": float(ident.predicted_rms_error.max()),
+                     "noise_rms_error": _floats(ident.predicted_noise_rms_error),
+                     "unmodelled_rms_error": _floats(ident.predicted_unmodelled_rms_error),
                      "covariance": _floats(ident.predicted_covariance),
                      "quantile": 0.95, "quantile_error": _floats(quantile_error),
                      "max_quantile_error": float(quantile_error.max())}
@@ -211,8 +218,13 @@ def format_report(ident: Identification, robot_source: str) -> str:
         lines.append("no outliers")
     if ident.predicted_rms_error is not None:
         r = ident.predicted_rms_error
+        j = int(np.argmax(r))
         lines += ["", f"predicted RMS position error at the {len(r)} test pose(s) with the "
-                  f"identified model: max {r.max() * 1e3:.4f} mm, mean {r.mean() * 1e3:.4f} mm"]
+                  f"identified model: max {r.max() * 1e3:.4f} mm, mean {r.mean() * 1e3:.4f} mm",
+                  f"  at the worst pose: noise {ident.predicted_noise_rms_error[j] * 1e3:.4f} mm "
+                  f"(+) unmodelled {ident.predicted_unmodelled_rms_error[j] * 1e3:.4f} mm, in "
+                  "quadrature (the unmodelled part: the error the model cannot express, "
+                  "through the fit and as the accuracy floor)"]
         from ..quantile import error_norm_quantile
 
         qe = np.atleast_1d(error_norm_quantile(ident.predicted_covariance, 0.95))
