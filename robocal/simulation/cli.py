@@ -137,7 +137,8 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="take the problem and the [simulation] table from the scenario")
     p.add_argument("--sources", metavar="A,B", default=None,
                    help="error sources, comma-separated (default: placement, tool_point, "
-                        "compliance; robocal.simulation.sources)")
+                        "compliance; link_sag and joint_periodic draw errors no model has; "
+                        "robocal.simulation.sources)")
     p.add_argument("--repeats", type=positive_int, default=None, metavar="N",
                    help="measurements of every target per experiment (default 1)")
     p.add_argument("--seed", type=int, default=None, help="seed of every draw (default: the "
