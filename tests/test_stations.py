@@ -32,6 +32,7 @@ from robocal.models.stations import (
     station_model,
     station_parameters,
 )
+from robocal.planning.exact import SMALL_POOL
 from robocal.planning.visibility import mask_rows, row_mask
 from robocal.scenario import scenario_from_dict
 
@@ -188,7 +189,9 @@ def test_one_station_or_a_distance_measurement_keeps_the_model():
 def _two_station_raw(**calibration):
     raw = _raw(calibration={"model": "geometric", "experiments": 8, **calibration})
     raw["robot"]["tool_points"] = POINTS
-    raw["planner"] = {"candidates": 24, "starts": 1, "refine": False}
+    # a pool above SMALL_POOL: one exchange start and no proof of optimality (on a small pool the
+    # planner runs 24 starts and a branch and bound, 15-20 s here), these tests are not about them
+    raw["planner"] = {"candidates": SMALL_POOL + 16, "starts": 1, "refine": False}
     raw["test_path"].update(start=[-0.6, 0.4, 0.05], end=[0.6, 0.4, 0.05])
     raw["tracker"] = [{"xyz": STATIONS[0]}, {"xyz": STATIONS[1], "range": [0.5, 2.3]}]
     return raw
