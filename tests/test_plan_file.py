@@ -136,7 +136,7 @@ def test_a_distance_plan_records_its_pivot(planar, tmp_path):
     rows = model.rows_per_experiment
     m = math.ceil(len(model.parameter_names) / rows) + 2
     plan = robocal.plan_experiments(robocal.Problem(model, 1e-4, tq, tw * 0),
-                                    robocal.PlannerOptions(m, criterion="D", **SMALL))
+                                    robocal.PlannerOptions(m, criterion="D", exact=False, **SMALL))
     data = write_plan(plan, tmp_path / "distance.json")
     assert data["measurement"] == "distance" and data["pivot"] == [1.5, 0.2, 0.0]
     got = read_plan(tmp_path / "distance.json")

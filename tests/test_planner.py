@@ -527,7 +527,8 @@ def test_joint_margin_and_floor_together_are_kept():
     test_q = robot.random_configurations(4, np.random.default_rng(5))
     constraints = (FloorClearance(0.0), JointMargin(0.3))
     problem = Problem(model, 5e-5, test_q, np.zeros((4, 6)), constraints=constraints)
-    plan = plan_experiments(problem, PlannerOptions(12, "D", candidates=64, starts=1))
+    # exact=False: no branch and bound over the 64 candidates (10 s); not what this test is about
+    plan = plan_experiments(problem, PlannerOptions(12, "D", candidates=64, starts=1, exact=False))
     assert plan.diagnostics.refined  # the refinement ran with both constraints and was kept
     for c in constraints:
         assert np.all(c.values(robot, plan.q) >= -1e-6)

@@ -7,15 +7,16 @@ from __future__ import annotations
 
 import shutil
 import textwrap
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 import robocal
+from robocal import scenario as scenario_module
 from robocal.constraints import FloorClearance, JointMargin
 from robocal.errors import ScenarioError
 from robocal.planning.planner import plan_experiments
-from robocal import scenario as scenario_module
 from robocal.scenario import Scenario, load_scenario
 
 BASE = {
@@ -279,7 +280,7 @@ def test_geometric_scenario_without_force_max_plans(tmp_path):
     path = tmp_path / "scenario.toml"
     path.write_text(_text(GEOMETRIC_UR5))
     s = load_scenario(path)
-    plan = plan_experiments(s.problem, s.options)
+    plan = plan_experiments(s.problem, replace(s.options, exact=False))  # no 10 s branch and bound
     assert len(plan.q) == 12 and np.all(plan.wrench_world == 0)
     assert np.isfinite(plan.evaluation.max_rms_error) and plan.evaluation.max_rms_error > 0
 
