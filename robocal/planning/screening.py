@@ -52,12 +52,11 @@ BLOCK = 2048
 """Candidates processed at once by the screens."""
 
 
-def batched_cholesky(S: np.ndarray):
-    """Lower Cholesky factors of small matrices S (n, r, r), vectorised over n (entry by entry
-    on contiguous (n,) vectors), and which were positive definite (n,) (the others get a unit
+def cholesky_soa(St: np.ndarray):
+    """Lower Cholesky factors of small matrices stored entry-major, St (r, r, n) (each entry a
+    contiguous (n,) vector), and which were positive definite (n,) (the others get a unit
     pivot)."""
-    n, r, _ = S.shape
-    St = np.ascontiguousarray(S.transpose(1, 2, 0))  # (r, r, n)
+    r, _, n = St.shape
     L = np.zeros_like(St)
     ok = np.ones(n, dtype=bool)
     for j in range(r):
@@ -74,14 +73,13 @@ def batched_cholesky(S: np.ndarray):
             for k in range(j):
                 acc -= L[i, k] * L[j, k]
             L[i, j] = acc * inv
-    return L.transpose(2, 0, 1), ok
+    return L, ok
 
 
-def lower_inverse(L: np.ndarray) -> np.ndarray:
-    """Inverses of lower triangular matrices L (n, r, r), by forward substitution over r,
-    vectorised over n (the products with them are then batched matrix products)."""
-    n, r, _ = L.shape
-    Lt = np.ascontiguousarray(L.transpose(1, 2, 0))  # (r, r, n)
+def lower_inverse_soa(Lt: np.ndarray) -> np.ndarray:
+    """Inverses of lower triangular matrices stored entry-major, (r, r, n), by forward
+    substitution over r (vectorised over n)."""
+    r = Lt.shape[0]
     Li = np.zeros_like(Lt)
     for i in range(r):
         d = 1.0 / Lt[i, i]
@@ -91,7 +89,50 @@ def lower_inverse(L: np.ndarray) -> np.ndarray:
             for k in range(j + 1, i):
                 acc += Lt[i, k] * Li[k, j]
             Li[i, j] = -acc * d
+    return Li
+
+
+def batched_cholesky(S: np.ndarray):
+    """Lower Cholesky factors of small matrices S (n, r, r), vectorised over n (entry by entry
+    on contiguous (n,) vectors), and which were positive definite (n,) (the others get a unit
+    pivot)."""
+    L, ok = cholesky_soa(np.ascontiguousarray(S.transpose(1, 2, 0)))
+    return L.transpose(2, 0, 1), ok
+
+
+def lower_inverse(L: np.ndarray) -> np.ndarray:
+    """Inverses of lower triangular matrices L (n, r, r), by forward substitution over r,
+    vectorised over n (the products with them are then batched matrix products)."""
+    Li = lower_inverse_soa(np.ascontiguousarray(L.transpose(1, 2, 0)))
     return np.ascontiguousarray(Li.transpose(2, 0, 1))
+
+
+def soa(X: np.ndarray) -> np.ndarray:
+    """(n, a, b) -> entry-major (a, b, n), contiguous."""
+    return np.ascontiguousarray(X.transpose(1, 2, 0))
+
+
+def gram_soa(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """``X_c Y_c^T`` of entry-major X (a, k, n), Y (b, k, n): (a, b, n), one broadcast product
+    per inner index (faster than a stacked matmul for matrices of a few rows)."""
+    out = X[:, None, 0] * Y[None, :, 0]
+    for k in range(1, X.shape[1]):
+        out += X[:, None, k] * Y[None, :, k]
+    return out
+
+
+def row_grams_soa(U: np.ndarray, V: np.ndarray, symmetric: bool = False) -> np.ndarray:
+    """``U_c V_c^T`` (r, r, n), entry-major, of candidates' rows U, V (n, r, k) with k large:
+    each entry one row-wise dot product; ``symmetric``: the result is known to be symmetric
+    (e.g. ``B_c P B_c^T``), its lower triangle is copied from the upper one."""
+    n, r, _ = U.shape
+    out = np.empty((r, r, n))
+    for a in range(r):
+        for b in range(a if symmetric else 0, r):
+            out[a, b] = np.einsum("nk,nk->n", U[:, a], V[:, b])
+            if symmetric:
+                out[b, a] = out[a, b]
+    return out
 
 
 def _inverse(M: np.ndarray) -> np.ndarray:
@@ -232,8 +273,32 @@ class MaxScreen(Screen):
         return lb
 
 
+REMOVE_FIRST_COND = 1e4
+"""The mean screen's remove-then-add form is used at a position when T's smallest eigenvalue is
+above the inverse of this and ``trace(C P_-)`` at most this times the current value (its
+rounding is then far below ``MARGIN_RTOL``); otherwise the add-then-remove form."""
+
+
+MEAN_PREFILTER_POOL = 4096
+"""Pools above this size use the mean screen's cheap first bound (:meth:`MeanScreen._remove_first`);
+on smaller ones every candidate's value is computed (the screen is then exact)."""
+
+
 class MeanScreen(Screen):
-    """Test-pose-mean screen: ``trace(C M_c^-1)`` after the swap, with ``C = R R^T``."""
+    """Test-pose-mean screen: ``trace(C M_c^-1)`` after the swap, with ``C = R R^T``.
+
+    Where M_- = M - B_i^T B_i is well conditioned the value is computed *remove-then-add*, with
+    ``P_- = P + Z Z^T`` (Z = P B_i^T Lt^-T, Lt Lt^T = T), ``K_c = B_c Z``, ``F_c = B_c P C Z``,
+    ``D = Z^T C Z``, and the refresh's ``S0_c = I + B_c P B_c^T``, ``E0_c = B_c P C P B_c^T``::
+
+        S_c = S0_c + K_c K_c^T,   E_c = E0_c + F_c K_c^T + K_c F_c^T + K_c D K_c^T
+        trace(C M_c^-1) = trace(C P_-) - trace(S_c^-1 E_c)
+
+    (one product of the pool with a p x 3r matrix, then r x r work stored entry-major). On
+    pools above ``MEAN_PREFILTER_POOL`` a cheaper bound first rules out most candidates (see
+    :meth:`_remove_first`). Elsewhere by the add-then-remove update of the module docstring (its candidate parts are
+    computed on first need after a refresh).
+    """
 
     def __init__(self, rows, C, R, workers=1):
         super().__init__(rows, workers)
@@ -241,18 +306,86 @@ class MeanScreen(Screen):
 
     def _refresh(self):
         PR = self.P @ self.R
-        base = float(np.sum(PR * self.R))  # trace(C P)
+        self.PR = PR
+        self.base = float(np.sum(PR * self.R))  # trace(C P)
+        self.PC = self.P @ self.C
+        self.PCP = PR @ PR.T
+        self._parts = False  # the add-then-remove parts: computed when first needed
+        p = self.p
+        PPR = np.hstack([self.P, PR])
 
         def block(a, b):
-            Li, H = self._common(a, b, PR)
-            Yw = np.matmul(Li, H)  # L_c^-1 B_c P R (n, r, k)
-            added = base - np.sum(Yw**2, axis=(1, 2))
-            return Li, np.matmul(Yw, Yw.transpose(0, 2, 1)), added
+            rb = self.rows[a:b]
+            U = (rb.reshape(-1, p) @ PPR).reshape(b - a, self.r, -1)
+            S0 = row_grams_soa(U[:, :, :p], rb, symmetric=True)
+            S0[np.arange(self.r), np.arange(self.r)] += 1.0
+            H = U[:, :, p:]
+            E0 = row_grams_soa(H, H, symmetric=True)
+            if self.N <= MEAN_PREFILTER_POOL:
+                return S0.transpose(2, 0, 1), E0.transpose(2, 0, 1), np.zeros(b - a)
+            Lit = lower_inverse_soa(cholesky_soa(S0)[0]).transpose(1, 0, 2)
+            e = np.sum((gram_soa(Lit, Lit) * E0).reshape(-1, b - a), axis=0)
+            return S0.transpose(2, 0, 1), E0.transpose(2, 0, 1), e
 
-        self.Li, self.Ew, self.added = self._blocks(block)
-        self.PCP = PR @ PR.T
+        S0, E0, self.gain = self._blocks(block)  # gain: trace(S0^-1 E0), the decrease on adding
+        self.S0, self.E0 = soa(S0), soa(E0)  # (r, r, N)
+
+    def _add_remove_parts(self):
+        if not self._parts:
+            def block(a, b):
+                Li, H = self._common(a, b, self.PR)
+                Yw = np.matmul(Li, H)  # L_c^-1 B_c P R (n, r, k)
+                added = self.base - np.sum(Yw**2, axis=(1, 2))
+                return Li, np.matmul(Yw, Yw.transpose(0, 2, 1)), added
+
+            self.Li, self.Ew, self.added = self._blocks(block)
+            self._parts = True
 
     def _lower_bounds(self, i, current):
+        if np.linalg.eigvalsh(self.T)[0] > 1.0 / REMOVE_FIRST_COND:
+            Z = self.PBi @ np.linalg.inv(np.linalg.cholesky(self.T)).T  # P_- = P + Z Z^T
+            CZ = self.C @ Z
+            base_minus = self.base + float(np.sum(Z * CZ))  # trace(C P_-)
+            if base_minus <= REMOVE_FIRST_COND * abs(current):
+                return self._remove_first(Z, CZ, base_minus, current)
+        return self._add_then_remove(i)
+
+    def _remove_first(self, Z, CZ, base_minus, current):
+        """Values after the swap (remove-then-add form), computed for the candidates a cheap
+        bound cannot rule out: with S_c >= S0_c >= I and ``B_c P_- R = B_c P R + K_c Z^T R``,
+        ``trace(S_c^-1 E_c) <= (sqrt(gain_c) + ||K_c||_F ||Z^T R||_2)^2``."""
+        r, p = self.r, self.p
+        sigma = float(np.linalg.norm(Z.T @ self.R, 2))
+
+        def prefilter(a, b):
+            K = self.rows[a:b].reshape(-1, p) @ Z
+            kn = np.sqrt(np.sum((K * K).reshape(b - a, -1), axis=1))
+            return (base_minus - (np.sqrt(self.gain[a:b]) + kn * sigma) ** 2 * (1 + 1e-12),)
+
+        if self.N > MEAN_PREFILTER_POOL:
+            lb = self._blocks(prefilter)[0]
+            idx = np.flatnonzero(lb - MARGIN_RTOL * np.maximum(np.abs(lb), abs(current)) < current)
+        else:
+            lb, idx = np.full(self.N, -np.inf), np.arange(self.N)
+        A = np.hstack([Z, self.PC @ Z, Z @ (Z.T @ CZ)])  # B_c A = [K_c, F_c, K_c D]
+
+        def block(a, b):
+            sub = idx[a:b]
+            Y = soa((self.rows[sub].reshape(-1, p) @ A).reshape(b - a, r, 3 * r))
+            K, F, KD = Y[:, :r], Y[:, r : 2 * r], Y[:, 2 * r :]
+            S = self.S0[:, :, sub] + gram_soa(K, K)
+            X = gram_soa(F, K)
+            E = self.E0[:, :, sub] + X + X.transpose(1, 0, 2) + gram_soa(KD, K)
+            Lit = lower_inverse_soa(cholesky_soa(S)[0]).transpose(1, 0, 2)  # S >= I
+            Sinv = gram_soa(Lit, Lit)  # L^-T L^-1
+            return (base_minus - np.sum((Sinv * E).reshape(-1, b - a), axis=0),)
+
+        if len(idx):
+            lb[idx] = np.maximum(lb[idx], map_blocks(block, len(idx), BLOCK, self.workers)[0])
+        return lb
+
+    def _add_then_remove(self, i):
+        self._add_remove_parts()
         PCPBi = self.PCP @ self.rows[i].T  # (p, r)
         D0 = self.rows[i] @ PCPBi
 
