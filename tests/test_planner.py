@@ -507,11 +507,14 @@ def test_floor_clearance_is_kept_by_pool_and_refinement(criterion):
     z_min = 0.05
     options = PlannerOptions(12, criterion, force_max=200.0, candidates=128,
                              force_directions=6, starts=1)
-    free = plan_experiments(Problem(model, 5e-5, test_q, np.zeros((4, 6))), options)
+    # without the floor the pool's own poses go below it (no refinement needed to show that)
+    free = plan_experiments(Problem(model, 5e-5, test_q, np.zeros((4, 6))),
+                            replace(options, refine=False))
     assert clearance_heights(chain_kinematics(robot, free.q)).min() < z_min
     floor = FloorClearance(z_min)
     kept = plan_experiments(Problem(model, 5e-5, test_q, np.zeros((4, 6)), constraints=(floor,)),
                             options)
+    assert kept.diagnostics.refined  # the refinement ran under the floor and was kept
     assert clearance_heights(chain_kinematics(robot, kept.q)).min() >= z_min - 1e-9
     assert np.isfinite(kept.evaluation.max_rms_error)
     margins = kept.evaluation.constraint_margins["floor"]
