@@ -128,9 +128,9 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
         workspace: refer the values to poses spread over the joint ranges (module docstring).
     """
     table = R.table
-    rows, E = R.rows_per_entry, len(table)
+    rows = R.rows_per_entry
     k = 1 if table.kind == "distance" else 3
-    pos, _, _, _ = _structure(R, Jw, 1.0)
+    pos, group, D1, Sg = _structure(R, Jw, 1.0)
     C = np.linalg.inv(A)
     W = Jw @ C                                      # (rows, u)
     h = np.einsum("iu,iu->i", W, Jw)                # leverages
@@ -141,7 +141,7 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
         rep = float(repeatability[0])
     else:
         rep = min(float(sigma), math.sqrt(residual2))
-    pos, group, D0, Sg = _structure(R, Jw, (rep / sigma) ** 2)
+    D0 = np.where(pos, (rep / sigma) ** 2, D1)
     M0 = Jw.T @ (D0[:, None] * Jw)
     Mb = Sg.T @ Sg
     a = D0 * (1 - 2 * h) + np.einsum("iu,uv,iv->i", W, M0, W)       # E e_i^2 from the noise
@@ -161,7 +161,7 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
         g_ref = float(np.mean(sensitivity(
             robot, robot.random_configurations(REFERENCE_POSES, np.random.default_rng(0)))))
     # u^2 = sum Y / sum B as a mean of per-experiment terms (ratio estimator)
-    u2_plain = float(np.sum(Y) / np.sum(B))
+    u2_plain = float(np.sum(Y) / np.sum(B)) if np.sum(B) > 0 else 0.0
     terms = (Y - u2_plain * B) / np.mean(B) + u2_plain
     u2, u2_std, used = _regression_mean(terms, g, g_ref)
     u, u_std = _root(u2, u2_std)
@@ -170,26 +170,31 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     floor = floor_std = None
     if cv_errors is not None:
         u2_fold = max(u2_plain, 0.0) / sigma**2  # d at these poses drives the folds' error
-        rest, start = [], 0
+        rest, keep, start = [], [], 0
         entry_exp = np.array(table.experiment, dtype=object)
         for x in ids:
             entries = np.flatnonzero(entry_exp == x)
+            err = cv_errors[start : start + len(entries)]
+            start += len(entries)
             idx = (entries[:, None] * rows + np.arange(rows)).ravel()
             Je, pe = Jw[idx], pos[idx]
             groups_e = np.unique(group[idx][pe])
             M = (M0 - Je.T @ (D0[idx][:, None] * Je)
                  + u2_fold * (Mb - Sg[groups_e].T @ Sg[groups_e]))
-            try:
-                Ce = np.linalg.inv(A - Je.T @ Je)
-                Wp = Je[pe] @ Ce
-                propagated = sigma**2 * float(np.einsum("iu,uv,iv->", Wp, M, Wp))
+            try:  # a fold that does not identify every unknown says nothing: left out
+                Lc = np.linalg.cholesky(A - Je.T @ Je)
             except np.linalg.LinAlgError:
-                propagated = 0.0
-            err = cv_errors[start : start + len(entries)]
-            start += len(entries)
-            rest.append((float(np.mean(err**2)) - k * rep**2 - propagated / len(entries))
-                        * 3.0 / k)
-        f2, f2_std, used_f = _regression_mean(np.array(rest), g, g_ref)
+                keep.append(False)
+                continue
+            Wp = np.linalg.solve(Lc.T, np.linalg.solve(Lc, Je[pe].T)).T   # J_e C_e
+            propagated = sigma**2 * float(np.einsum("iu,uv,iv->", Wp, M, Wp))
+            keep.append(bool(np.all(np.isfinite(err))))
+            if keep[-1]:
+                rest.append((float(np.mean(err**2)) - k * rep**2 - propagated / len(entries))
+                            * 3.0 / k)
+        kept = np.array(keep)
+        f2, f2_std, used_f = (_regression_mean(np.array(rest), None if g is None else g[kept],
+                                               g_ref) if rest else (0.0, 0.0, False))
         used = used and used_f
         floor, floor_std = _root(f2, f2_std)
     return UnmodelledEstimate(u, u_std, floor, floor_std, math.sqrt(residual2), rep,
