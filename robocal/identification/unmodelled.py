@@ -49,6 +49,11 @@ import numpy as np
 REFERENCE_POSES = 512
 """Configurations (uniform inside the joint limits, seed 0) the workspace reference is taken over."""
 
+REFERENCE_Z = 3.0
+"""The workspace reference applies when the calibration's mean sensitivity is within this many
+standard errors of the reference mean (its poses could be a sample of the joint ranges); else
+the values are for poses like the calibration's (a regression does not extrapolate)."""
+
 
 @dataclass(frozen=True)
 class UnmodelledEstimate:
@@ -103,8 +108,9 @@ def _regression_mean(y: np.ndarray, g: np.ndarray | None, g_ref: float | None
     if n < 2:
         return float(np.mean(y)), 0.0, False
     plain, plain_std = float(np.mean(y)), float(np.std(y, ddof=1) / math.sqrt(n))
-    if g is None or n < 4 or np.ptp(g) <= 0:
-        return plain, plain_std, False
+    if g is None or n < 4 or np.ptp(g) <= 0 or abs(float(g.mean()) - g_ref) > \
+            REFERENCE_Z * float(np.std(g, ddof=1)) / math.sqrt(n):
+        return plain, plain_std, False  # not a sample of the joint ranges: no extrapolation
     gc = g - g.mean()
     beta = max(float(gc @ (y - plain) / (gc @ gc)), 0.0)
     value = plain - beta * (float(g.mean()) - g_ref)
@@ -239,7 +245,7 @@ def describe_estimate(est: UnmodelledEstimate) -> list[str]:
     where = ("measured repeatability" if est.from_repeats else "the scenario's sigma (no "
              "repeated measurements)")
     over = ("poses spread over the joint ranges" if est.workspace else
-            "the calibration's poses")
+            "poses like the calibration's")
     lines = [f"unmodelled error: {est.unmodelled_error * 1e3:.4f} +- "
              f"{est.unmodelled_error_std * 1e3:.4f} mm per coordinate (residual scatter "
              f"{est.residual_std * 1e3:.4f} mm against {where} {est.repeatability * 1e3:.4f} mm)"]
