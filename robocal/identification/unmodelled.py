@@ -27,12 +27,15 @@ Jw)^-1`` and the hat matrix ``H = Jw C Jw^T``:
 * **workspace reference**: u^2 and f^2 are means over the calibration's poses, and |d(q)|^2
   varies several-fold between poses (an arm at full reach sags most): 30 random poses give f with
   some 10-15 % scatter. The tool point's sensitivity to joint errors, ``g(q) = |dp/dq|_F^2``, is
-  known at every pose and follows |d|^2 (correlation 0.6-0.8 on the simulated arms): the
+  known at every pose and follows |d|^2 (correlation 0.65-0.8 on the simulated FANUC): the
   regression estimator ``mean(y) - beta (mean(g) - g_ref)`` (beta >= 0 fitted over the
   experiments, g_ref the mean of g over ``REFERENCE_POSES`` configurations drawn uniformly inside
   the joint limits) removes that share of the scatter and refers both values to poses spread over
   the joint ranges (a property of the robot, which is what robot.toml stores) instead of to the
-  calibration's own poses.
+  calibration's own poses. Only when those poses could be a sample of the joint ranges
+  (``REFERENCE_Z``): planned poses all at full reach, or all folded, keep their own mean (on the
+  simulated FANUC f is 0.15 mm at the 30 most extended of 300 random poses, 0.05 mm at the 30
+  most folded, 0.10 mm over the joint ranges: one number per robot is a simplification).
 
 Standard errors come from the scatter of the per-experiment terms (the poses are the sample:
 this includes the pose-to-pose scatter, not only the noise); f's from its regression residuals.
