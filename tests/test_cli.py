@@ -7,6 +7,7 @@ import json
 import re
 import subprocess
 import sys
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -26,22 +27,31 @@ TOP_KEYS = {"format", "robocal_version", "robot", "model", "measurement", "sigma
             "gravity", "warnings", "order", "home", "unmodelled_error", "accuracy_floor"}
 
 
-@pytest.fixture
-def scenario(tmp_path):
-    """The paper's five-experiment scenario with a small candidate pool."""
+def _small_scenario(folder):
+    """The paper's five-experiment scenario with a small candidate pool, written to folder."""
     text = (EXAMPLES / "paper_2r_five.toml").read_text()
     text = re.sub(r"\[planner\]\n(.+\n)+", SMALL, text)
     assert "candidates = 32" in text
-    path = tmp_path / "paper.toml"
+    path = folder / "paper.toml"
     path.write_text(text)
     return path
 
 
 @pytest.fixture
-def planned(scenario, capsys):
+def scenario(tmp_path):
+    """The small scenario in the test's own folder (tests may edit it)."""
+    return _small_scenario(tmp_path)
+
+
+@pytest.fixture(scope="module")
+def planned(tmp_path_factory, cli):
+    """(plan file, its run's stdout and stderr) of ``robocal plan`` on the small scenario, planned
+    once for the tests of this file that read it (none writes it)."""
+    scenario = _small_scenario(tmp_path_factory.mktemp("planned"))
     out = scenario.with_name("paper.plan.json")
-    assert main(["plan", str(scenario), "-q"]) == 0  # default output: SCENARIO.plan.json
-    return out, capsys.readouterr()
+    status, stdout, stderr = cli(["plan", scenario, "-q"], inputs=[scenario])
+    assert status == 0, stderr  # default output: SCENARIO.plan.json
+    return out, SimpleNamespace(out=stdout, err=stderr)
 
 
 def _user_error(capsys, argv) -> str:
@@ -144,9 +154,10 @@ def test_plan_file_is_the_plan_dictionary(scenario, planned):
     from robocal.planning.planner import plan_experiments
 
     s = load_scenario(scenario)
-    data = plan_to_dict(plan_experiments(s.problem, s.options), s.robot_source)
+    plan = plan_experiments(s.problem, s.options)
+    data = plan_to_dict(plan, s.robot_source)
     assert json.loads(planned[0].read_text()) == data
-    assert plan_to_dict(plan_experiments(s.problem, s.options)) == data  # robot.source
+    assert plan_to_dict(plan) == data  # robot.source
 
 
 def test_dumps_plan_keeps_strings():
@@ -331,12 +342,11 @@ def test_python_m_robocal_help():
     assert res.stdout.startswith("usage: robocal")
 
 
-def test_plan_in_two_processes_writes_the_same_file(scenario, tmp_path, capsys):
+def test_plan_in_two_processes_writes_the_same_file(scenario, planned, tmp_path, capsys):
     """``-j 2`` runs the exchange starts in worker processes: same bytes as one process."""
-    one, two = tmp_path / "one.json", tmp_path / "two.json"
-    assert main(["plan", str(scenario), "-o", str(one), "-q"]) == 0
+    two = tmp_path / "two.json"
     assert main(["plan", str(scenario), "-o", str(two), "-q", "-j", "2"]) == 0
-    assert one.read_bytes() == two.read_bytes()
+    assert planned[0].read_bytes() == two.read_bytes()  # one process
     capsys.readouterr()
     with pytest.raises(SystemExit) as err:
         main(["plan", str(scenario), "-j", "0"])
