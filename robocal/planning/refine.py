@@ -17,6 +17,7 @@ at its moved configuration, and only q is refined.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,15 +68,23 @@ class _Design:
         return q, w
 
     def rows(self, q, w):
-        B = whiten(self.model.rows(q, w), self.row_sigma, self.model.column_scale)
+        return self._mask(self._whitened(q, w), len(q))
+
+    def _whitened(self, q, w):
+        return whiten(self.model.rows(q, w), self.row_sigma, self.model.column_scale)
+
+    def _mask(self, B, count: int):
         if self.row_mask is None:
             return B
-        # q holds each experiment's configuration repeated len(q) // m times, experiment-major
-        return B * np.repeat(self.row_mask, len(q) // self.m, axis=0)[:, :, None]
+        # q holds each experiment's configuration repeated count // m times, experiment-major
+        return B * np.repeat(self.row_mask, count // self.m, axis=0)[:, :, None]
 
     def rows_and_derivatives(self, x):
+        """Rows (m, r, p) at x and their derivatives (m, nv, r, p): central differences in q,
+        exact in the forces. The chain is evaluated once per configuration (the design's and
+        the shifted ones; the unit forces reuse the design's) and the rows in one call, each
+        row as by itself."""
         q, w = self.split(x)
-        B = self.rows(q, w)
         m, n, h = self.m, self.n, FD_STEP
         qp = np.repeat(q, 2 * n, axis=0).reshape(m, 2 * n, n)
         for k in range(n):
@@ -83,13 +92,25 @@ class _Design:
             qp[:, 2 * k + 1, k] -= h
         wp = (np.repeat(w, 2 * n, axis=0) if self.wrench_of is None else
               self.wrench_of(qp.reshape(-1, n), np.repeat(np.arange(m), 2 * n)))
-        Bp = self.rows(qp.reshape(-1, n), wp).reshape(m, n, 2, *B.shape[1:])
-        dB = [(Bp[:, :, 0] - Bp[:, :, 1]) / (2 * h)]  # (m, n, r, p)
-        if self.nf:
+        kin = self.model.kinematics(np.concatenate([q, qp.reshape(-1, n)]))
+        ws = [w, wp]
+        if self.nf:  # the unit forces at the design's configurations: their kinematics repeated
             unit = np.zeros((m * 4, 6))
             for a in range(3):
                 unit[a::4, a] = self.F
-            Bu = self.rows(np.repeat(q, 4, axis=0), unit).reshape(m, 4, *B.shape[1:])
+            ws.append(unit)
+            kin = dataclasses.replace(kin, **{
+                f.name: np.concatenate([getattr(kin, f.name),
+                                        np.repeat(getattr(kin, f.name)[:m], 4, axis=0)])
+                for f in dataclasses.fields(kin)})
+        allB = whiten(self.model.rows(kin.q, np.concatenate(ws), kin=kin), self.row_sigma,
+                      self.model.column_scale)
+        B = self._mask(allB[:m], m)
+        shape = B.shape[1:]
+        Bp = self._mask(allB[m : m + 2 * n * m], 2 * n * m).reshape(m, n, 2, *shape)
+        dB = [(Bp[:, :, 0] - Bp[:, :, 1]) / (2 * h)]  # (m, n, r, p)
+        if self.nf:
+            Bu = self._mask(allB[m + 2 * n * m :], 4 * m).reshape(m, 4, *shape)
             dB.append(Bu[:, :3] - Bu[:, 3:4])  # d B / d u_a (affine in the force)
         return B, np.concatenate(dB, axis=1)  # (m, nv, r, p)
 
