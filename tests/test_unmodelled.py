@@ -142,24 +142,29 @@ def test_identify_predicts_its_parts(arm):
     assert "the data show errors the model does not have" in format_report(ident, "fanuc")
 
 
-def test_next_calibration_predicted_within_25_percent(arm):
+@pytest.mark.parametrize("robot_name, seeds, within", [("fanuc_m710ic_50", 10, 8),
+                                                        ("abb_irb6700_200_260", 5, 4)])
+def test_next_calibration_predicted_within_25_percent(robot_name, seeds, within):
     """Truths with link sag and joint-periodic errors; u and f estimated by identify from one
     calibration (30 random poses); the next calibration (30 other poses, run_trial) predicted at
     200 held-out poses against its realised RMS, per robot.
 
-    Measured (scripts/bench_unmodelled.py, seeds 0-29): ratio predicted/realised mean 0.99, sd
-    0.12, 28 of 30 within 25 % (ABB IRB 6700, 12 seeds: mean 1.06, sd 0.11, 12 of 12). A perfect
-    estimate (the truth's own unmodelled error) still scatters by sd 0.07: the next
-    calibration's own parameter error and poses. Of seeds 0-9 two miss: seed 5 (0.72; the
+    Measured (scripts/bench_unmodelled.py, seeds 0-29): FANUC M-710iC ratio predicted/realised
+    mean 0.99, sd 0.12, 28 of 30 within 25 %; ABB IRB 6700 mean 1.06, sd 0.14, 27 of 30. A
+    perfect estimate (the truth's own unmodelled error) still scatters by sd 0.07 / 0.05 (the
+    next calibration's own parameter error and poses; on the ABB it is 4.5 % high on average:
+    the white-noise model of u over-predicts a little). The rest is the 30 poses of the first
+    calibration sampling the pose-to-pose error. Of FANUC seeds 0-9 two miss: seed 5 (0.72; the
     next calibration realised 198 um where this robot's calibrations give 150-175 um) and seed
-    7 (0.75; the first calibration's poses under-represent the sag). With 93 % per seed, 8 of
-    10 or more happen with probability 0.97."""
-    robot, model = arm
+    7 (0.75; the first calibration's poses under-represent the sag). With 93 % (90 %) per seed,
+    8 of 10 (4 of 5) or more happen with probability 0.97 (0.92)."""
+    robot = robocal.load_robot(robot_name)
+    model = build_model(robot, "geometric", get_measurement("position"), 0, 1.0)
     ref = reference_model(model)
     sources = tuple(get_source(n) for n in ("placement", "tool_point", "link_sag",
                                             "joint_periodic"))
     ratios, noise_only = [], []
-    for seed in range(10):
+    for seed in range(seeds):
         truth = draw_truth(ref, sources, seed, 0)
         q1 = robot.random_configurations(30, np.random.default_rng([seed, 1]))
         table = simulate_measurements(truth, q1, zeros(q1), SIGMA, np.random.default_rng([seed, 2]))
@@ -175,8 +180,8 @@ def test_next_calibration_predicted_within_25_percent(arm):
         ratios.append(np.sqrt(np.mean(ev.rms_error**2)) / realised)
         noise_only.append(np.sqrt(np.mean(ev.noise_rms_error**2)) / realised)
     ratios = np.array(ratios)
-    assert np.sum(np.abs(ratios - 1) <= 0.25) >= 8, ratios.round(2)
-    assert abs(np.mean(ratios) - 1) < 0.1, ratios.round(2)
+    assert np.sum(np.abs(ratios - 1) <= 0.25) >= within, ratios.round(2)
+    assert abs(np.mean(ratios) - 1) < 0.12, ratios.round(2)
     assert max(noise_only) < 0.3  # without the terms: far too low
 
 
