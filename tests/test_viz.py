@@ -337,7 +337,9 @@ def _find_chromium() -> str:
                 "(apt-get install -y chromium) to render the HTML report")
 
 
-def _screenshot(url: str, out: Path, profile: Path, budget_ms: int = 8000) -> np.ndarray:
+def _screenshot(url: str, out: Path, profile: Path, budget_ms: int = 2000) -> np.ndarray:
+    """A 1280x800 screenshot of url after budget_ms of virtual time (it stands still while the
+    page and its meshes load; every report here is drawn after 200 ms)."""
     from matplotlib.image import imread
 
     cmd = [_find_chromium(), "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
@@ -387,8 +389,7 @@ def test_html_report_renders_in_chromium(planar_html, tmp_path):
 def test_ur10_report_renders_meshes_in_chromium(tmp_path):
     html = tmp_path / "ur10.html"
     export_html(UR10, html)
-    image = _screenshot(html.as_uri(), tmp_path / "shot.png", tmp_path / "profile",
-                        budget_ms=12000)
+    image = _screenshot(html.as_uri(), tmp_path / "shot.png", tmp_path / "profile")
     assert image.shape == (800, 1280, 3)
     _check_rendered_scene(image, left=420)  # asserts: not blank, our background, arrows, colours
 

@@ -279,7 +279,7 @@ def test_pose_control_switches_the_shown_pose(plan_path, tmp_path):
     text, _ = report_text(plan_path)
     page = tmp_path / "probe.html"
     page.write_text(text.replace("</body>", _PROBE + "</body>"), encoding="utf-8")
-    run = _chromium(["--dump-dom", "--virtual-time-budget=5000", page.as_uri()],
+    run = _chromium(["--dump-dom", "--virtual-time-budget=2000", page.as_uri()],
                     tmp_path / "profile")
     found = re.search(r'<pre id="probe">(.*?)</pre>', run.stdout, re.S)
     assert found and found.group(1), f"no probe output: {run.stderr[-1500:]}"
@@ -305,8 +305,7 @@ def test_report_renders_the_cell_in_chromium(plan_path, tmp_path):
 
     html = tmp_path / "cell.html"
     summary = export_html(plan_path, html)
-    image = _screenshot(html.as_uri() + "#pose=1", tmp_path / "one.png", tmp_path / "p1",
-                        budget_ms=10000)
+    image = _screenshot(html.as_uri() + "#pose=1", tmp_path / "one.png", tmp_path / "p1")
     scene = image[:, 660:]
     assert 0.005 < _colourful(scene).mean() < 0.4
     green = (scene[..., 1] > 0.45) & (scene[..., 0] < 0.3) & (scene[..., 2] < 0.45)
@@ -314,8 +313,7 @@ def test_report_renders_the_cell_in_chromium(plan_path, tmp_path):
     panel = image[:, :630]
     assert (panel.mean(axis=2) < 0.4).mean() > 0.01, "panel text missing"
     assert summary.cell.obstacle_count == 3
-    other = _screenshot(html.as_uri() + "#pose=5", tmp_path / "five.png", tmp_path / "p5",
-                        budget_ms=10000)
+    other = _screenshot(html.as_uri() + "#pose=5", tmp_path / "five.png", tmp_path / "p5")
     changed = np.abs(other[:, 660:] - scene).max(axis=2) > 0.1
     assert changed.mean() > 0.002, "pose 5 looks like pose 1"
 
