@@ -70,8 +70,10 @@ def test_pose_eta_and_jacobian(B: np.ndarray, dB: np.ndarray | None, test_rows_s
     return f, J.reshape(m * nv, s).T
 
 
-SUB_BLOCK = 128
-"""Candidates per product in the exact evaluation with many test poses (cache-sized)."""
+SUB_BLOCK = 64
+"""Candidates per product in the exact evaluation with many test poses: a block of 64 (its
+product, 3 x 64 rows by 3 s columns, stays in L2 for s = 200) measured 1.2-1.4x faster than 128;
+the values do not depend on it."""
 
 test_pose_covariances.__test__ = False  # not pytest tests despite the names
 test_pose_eta.__test__ = False

@@ -102,31 +102,36 @@ ACTIVE_BLOCK = 1024
 """Candidates per block of the screened bound's products (a block's rows stay in L2)."""
 
 
-def quadratic_forms(flat: np.ndarray, A: np.ndarray, r: int) -> np.ndarray:
+def quadratic_forms(flat: np.ndarray, A: np.ndarray, r: int, workers: int = 1) -> np.ndarray:
     """``q_c = trace(B_c A B_c^T)`` of candidates whose rows are stacked in ``flat`` (n r, p),
-    by blocks of ``ACTIVE_BLOCK`` (products formed in place: no pool-sized temporaries)."""
-    n = len(flat) // r
-    q = np.empty(n)
-    for a in range(0, n, ACTIVE_BLOCK):
-        b = min(n, a + ACTIVE_BLOCK)
+    by fixed blocks of ``ACTIVE_BLOCK`` (products formed in place: no pool-sized temporaries;
+    threads with ``workers > 1``, the same numbers)."""
+
+    def block(a, b):
         X = flat[a * r : b * r]
         W = X @ A
         W *= X
-        q[a:b] = W.reshape(b - a, -1).sum(axis=1)
-    return q
+        return W.reshape(b - a, -1).sum(axis=1)
+
+    return map_blocks(block, len(flat) // r, ACTIVE_BLOCK, workers)
 
 
-def weighted_information(flat: np.ndarray, wa: np.ndarray, r: int) -> np.ndarray:
+def weighted_information(flat: np.ndarray, wa: np.ndarray, r: int,
+                         workers: int = 1) -> np.ndarray:
     """``M(w) = sum_c w_c B_c^T B_c`` of stacked rows ``flat`` (n r, p) as ``X^T X`` with
-    X = sqrt(w) B, by blocks (a symmetric rank-k product: half the operations)."""
+    X = sqrt(w) B (a symmetric rank-k product: half the operations), by fixed blocks whose
+    partial sums are added in block order (the same matrix for any ``workers``)."""
     p = flat.shape[1]
     sw = np.sqrt(np.repeat(wa, r))
-    M = np.zeros((p, p))
-    n = len(wa)
-    for a in range(0, n, ACTIVE_BLOCK):
-        b = min(n, a + ACTIVE_BLOCK)
+
+    def block(a, b):
         X = flat[a * r : b * r] * sw[a * r : b * r, None]
-        M += X.T @ X
+        return (X.T @ X)[None]
+
+    parts = map_blocks(block, len(wa), ACTIVE_BLOCK, workers)
+    M = np.zeros((p, p))
+    for part in parts:
+        M += part
     return M
 
 
@@ -171,7 +176,7 @@ class CertificateScreen:
 
         def block(a, b):
             sub = self.rows[a:b] if idx is None else self.rows[idx[a:b]]
-            return quadratic_forms(sub.reshape(-1, self.p), A, self.r)
+            return quadratic_forms(sub.reshape(-1, self.p), A, self.r)  # (within a block)
 
         self.computed += n
         return map_blocks(block, n, GRADIENT_BLOCK, self.workers)
@@ -219,7 +224,8 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         iterations: largest number of iterations.
         tolerance: stop when (relaxed value - bound) / bound falls below it.
         time_limit: stop after this many seconds (the bound found so far stays valid).
-        workers: threads over candidate blocks of the certificate's gradient (same bound).
+        workers: threads over fixed candidate blocks (the certificate's gradient; with the
+            screen also the active set's products): the same bound for any number.
         screen: certify with :class:`CertificateScreen` (the m smallest gradients without the
             gradient of every candidate; the same certificate up to rounding) rather than the
             full gradient; default: for pools of more than ``LARGE_POOL`` candidates.
@@ -255,7 +261,7 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         if cert is None:
             M = (fa * np.repeat(wa, r)[:, None]).T @ fa
         else:
-            M = weighted_information(fa, wa, r)
+            M = weighted_information(fa, wa, r, workers)
         try:
             cf = scipy.linalg.cho_factor(M, lower=True)
         except np.linalg.LinAlgError:
@@ -271,7 +277,7 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         if cert is not None:  # the screened certificate works with A = P C_lambda P itself
             A = P @ (lam @ GG.reshape(s, -1)).reshape(p, p) @ P
             A = 0.5 * (A + A.T)
-            ga = -quadratic_forms(fa, A, r)
+            ga = -quadratic_forms(fa, A, r, workers)
             if full:
                 lb = 2 * f_lam - cert.largest_sum(A, active, -ga, m)
         else:
