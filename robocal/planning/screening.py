@@ -296,8 +296,8 @@ class MeanScreen(Screen):
 
     (one product of the pool with a p x 3r matrix, then r x r work stored entry-major). On
     pools above ``MEAN_PREFILTER_POOL`` a cheaper bound first rules out most candidates (see
-    :meth:`_remove_first`). Elsewhere by the add-then-remove update of the module docstring (its candidate parts are
-    computed on first need after a refresh).
+    :meth:`_remove_first`). Elsewhere by the add-then-remove update of the module docstring
+    (its candidate parts are computed on first need after a refresh).
     """
 
     def __init__(self, rows, C, R, workers=1):
