@@ -95,7 +95,7 @@ def main(argv=None) -> int:
     print("seed   u_ws    f_ws +- std   u_cal  f_cal  realised | ratio ws  cal" +
           ("  oracle" if args.oracle else ""))
     ratios: dict = {}
-    z = []
+    z, z_u = [], []
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         r = one_seed(model, reference, sources, seed, args.poses, args.test_poses, args.sigma,
                      args.oracle)
@@ -107,6 +107,8 @@ def main(argv=None) -> int:
         if args.oracle:
             line += f"  {r['ratio']['oracle']:6.2f}"
             z.append((ws.accuracy_floor - r["oracle_floor"]) / max(ws.accuracy_floor_std, 1e-12))
+            z_u.append((ws.unmodelled_error - r["oracle_floor"] / np.sqrt(3))
+                       / max(ws.unmodelled_error_std, 1e-12))
         print(line, flush=True)
         for key, value in r["ratio"].items():
             ratios.setdefault(key, []).append(value)
@@ -116,8 +118,9 @@ def main(argv=None) -> int:
         print(f"{names[key]:>20}: ratio predicted/realised mean {v.mean():.3f}, sd {v.std():.3f}, "
               f"within 25 %: {np.mean(np.abs(v - 1) <= 0.25):.0%} of {len(v)}")
     if z:
-        print(f"(f_ws - oracle f) / f_ws std: mean {np.mean(z):+.2f}, sd {np.std(z):.2f} "
-              "(an honest std gives sd ~1)")
+        print(f"(f_ws - oracle f) / f_ws std: mean {np.mean(z):+.2f}, sd {np.std(z):.2f}; "
+              f"(u_ws - oracle f / sqrt 3) / u_ws std: mean {np.mean(z_u):+.2f}, sd "
+              f"{np.std(z_u):.2f} (an honest std gives sd ~1)")
     return 0
 
 

@@ -37,9 +37,13 @@ Jw)^-1`` and the hat matrix ``H = Jw C Jw^T``:
   simulated FANUC f is 0.15 mm at the 30 most extended of 300 random poses, 0.05 mm at the 30
   most folded, 0.10 mm over the joint ranges: one number per robot is a simplification).
 
-Standard errors come from the scatter of the per-experiment terms (the poses are the sample:
-this includes the pose-to-pose scatter, not only the noise); f's from its regression residuals.
-``significant``: u^2 above twice its standard error.
+Standard errors treat the experiments as the sample (so they include the pose-to-pose scatter,
+not only the noise): u^2's is a jackknife over the experiments (each fold refitted by one
+Gauss-Newton step with its own hat matrix: how much the fit absorbs of d changes with the poses
+too; the scatter of the per-experiment terms alone understated it 1.5-fold), f^2's the scatter of
+its per-experiment terms (regression residuals). Against the truth's own unmodelled error on 30
+simulated FANUC robots the errors are 1.14 (u) and 1.13 (f) stated standard errors RMS
+(scripts/bench_unmodelled.py --oracle). ``significant``: u^2 above twice its standard error.
 """
 
 from __future__ import annotations
@@ -141,8 +145,7 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     k = 1 if table.kind == "distance" else 3
     pos, group, D1, Sg = _structure(R, Jw, 1.0)
     C = np.linalg.inv(A)
-    W = Jw @ C                                      # (rows, u)
-    h = np.einsum("iu,iu->i", W, Jw)                # leverages
+    h = np.einsum("iu,uv,iv->i", Jw, C, Jw)         # leverages
     ss_p = float(np.sum(fw[pos] ** 2))
     dof_p = float(np.sum(pos)) - float(np.sum(h[pos]))
     residual2 = sigma**2 * ss_p / max(dof_p, 1e-12)
@@ -153,10 +156,7 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     D0 = np.where(pos, (rep / sigma) ** 2, D1)
     M0 = Jw.T @ (D0[:, None] * Jw)
     Mb = Sg.T @ Sg
-    a = D0 * (1 - 2 * h) + np.einsum("iu,uv,iv->i", W, M0, W)       # E e_i^2 from the noise
-    cross = np.zeros(len(fw))
-    cross[pos] = np.einsum("iu,iu->i", W[pos], Sg[group[pos]])
-    b = 1 - 2 * cross + np.einsum("iu,uv,iv->i", W, Mb, W)          # ... per unit u^2/sigma^2
+    a, b = _expected_squares(Jw, C, D0, pos, group, Sg)
     experiment = np.repeat(np.array(table.experiment, dtype=object), rows)
     ids = table.experiments
     Y = np.array([np.sum((fw**2 - a)[pos & (experiment == x)]) for x in ids]) * sigma**2
@@ -173,9 +173,15 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     u2_plain = float(np.sum(Y) / np.sum(B)) if np.sum(B) > 0 else 0.0
     terms = (Y - u2_plain * B) / np.mean(B) + u2_plain
     u2, u2_std, used = _regression_mean(terms, g, g_ref)
+    # the standard error: a jackknife over experiments (each fold refitted by one Gauss-Newton
+    # step, its own hat matrix), which also counts how much the fit absorbs of d varying with
+    # the poses; the workspace regression scales it by the variance it removes
+    jack = _jackknife_u2(Jw, A, fw, pos, group, D0, Sg, experiment, ids, sigma)
+    if jack is not None and len(terms) > 1:
+        plain_std = float(np.std(terms, ddof=1) / math.sqrt(len(terms)))
+        u2_std = jack * (u2_std / plain_std if plain_std > 0 else 1.0)
     u, u_std = _root(u2, u2_std)
-    significant = u2_plain > 2 * max(float(np.std(terms, ddof=1) / math.sqrt(len(terms)))
-                                     if len(terms) > 1 else 0.0, 1e-300)
+    significant = u2_plain > 2 * max(jack if jack is not None else u2_std, 1e-300)
     floor = floor_std = None
     if cv_errors is not None:
         u2_fold = max(u2_plain, 0.0) / sigma**2  # d at these poses drives the folds' error
@@ -209,6 +215,48 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     return UnmodelledEstimate(u, u_std, floor, floor_std, math.sqrt(residual2), rep,
                               repeatability is not None, bool(significant), len(ids),
                               bool(used), math.sqrt(max(u2_plain, 0.0)))
+
+
+def _expected_squares(Jw, C, D0, pos, group, Sg) -> tuple[np.ndarray, np.ndarray]:
+    """Per row of a fit (Jacobian Jw, C its inverse information): E e_i^2 of its residual from the
+    noise (``diag((I-H) D0 (I-H))``) and per unit u^2/sigma^2 (``diag((I-H) B (I-H))``, position
+    rows; module docstring)."""
+    W = Jw @ C
+    h = np.einsum("iu,iu->i", W, Jw)
+    a = D0 * (1 - 2 * h) + np.einsum("iu,uv,iv->i", W, Jw.T @ (D0[:, None] * Jw), W)
+    cross = np.zeros(len(Jw))
+    cross[pos] = np.einsum("iu,iu->i", W[pos], Sg[group[pos]])
+    b = 1 - 2 * cross + np.einsum("iu,uv,iv->i", W, Sg.T @ Sg, W)
+    return a, b
+
+
+def _jackknife_u2(Jw, A, fw, pos, group, D0, Sg, experiment, ids, sigma) -> float | None:
+    """Jackknife standard error of u^2 over the experiments (None with fewer than 3 folds)."""
+    gradient = Jw.T @ fw
+    values = []
+    for x in ids:
+        out = experiment == x
+        keep = ~out
+        Je = Jw[out]
+        try:
+            Lc = np.linalg.cholesky(A - Je.T @ Je)
+        except np.linalg.LinAlgError:
+            continue
+        Ce = np.linalg.solve(Lc.T, np.linalg.solve(Lc, np.eye(len(A))))
+        step = Ce @ (Je.T @ fw[out] - gradient)
+        Jf = Jw[keep]
+        ff = fw[keep] + Jf @ step
+        Sf = Sg.copy()
+        Sf[np.unique(group[out & pos])] = 0.0
+        a, b = _expected_squares(Jf, Ce, D0[keep], pos[keep], group[keep], Sf)
+        pf = pos[keep]
+        if np.sum(b[pf]) > 0:
+            values.append(sigma**2 * float(np.sum((ff**2 - a)[pf]) / np.sum(b[pf])))
+    n = len(values)
+    if n < 3:
+        return None
+    v = np.array(values)
+    return float(np.sqrt((n - 1) / n * np.sum((v - v.mean()) ** 2)))
 
 
 def covariance_parts(R, Jw: np.ndarray, A: np.ndarray, est: UnmodelledEstimate, sigma: float
