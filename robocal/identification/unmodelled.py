@@ -52,6 +52,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.linalg
 
 REFERENCE_POSES = 512
 """Configurations (uniform inside the joint limits, seed 0) the workspace reference is taken over."""
@@ -222,11 +223,11 @@ def _expected_squares(Jw, C, D0, pos, group, Sg) -> tuple[np.ndarray, np.ndarray
     noise (``diag((I-H) D0 (I-H))``) and per unit u^2/sigma^2 (``diag((I-H) B (I-H))``, position
     rows; module docstring)."""
     W = Jw @ C
-    h = np.einsum("iu,iu->i", W, Jw)
-    a = D0 * (1 - 2 * h) + np.einsum("iu,uv,iv->i", W, Jw.T @ (D0[:, None] * Jw), W)
+    h = np.sum(W * Jw, axis=1)
+    a = D0 * (1 - 2 * h) + np.sum((W @ (Jw.T @ (D0[:, None] * Jw))) * W, axis=1)
     cross = np.zeros(len(Jw))
-    cross[pos] = np.einsum("iu,iu->i", W[pos], Sg[group[pos]])
-    b = 1 - 2 * cross + np.einsum("iu,uv,iv->i", W, Sg.T @ Sg, W)
+    cross[pos] = np.sum(W[pos] * Sg[group[pos]], axis=1)
+    b = 1 - 2 * cross + np.sum((W @ (Sg.T @ Sg)) * W, axis=1)
     return a, b
 
 
@@ -242,7 +243,7 @@ def _jackknife_u2(Jw, A, fw, pos, group, D0, Sg, experiment, ids, sigma) -> floa
             Lc = np.linalg.cholesky(A - Je.T @ Je)
         except np.linalg.LinAlgError:
             continue
-        Ce = np.linalg.solve(Lc.T, np.linalg.solve(Lc, np.eye(len(A))))
+        Ce = scipy.linalg.cho_solve((Lc, True), np.eye(len(A)))
         step = Ce @ (Je.T @ fw[out] - gradient)
         Jf = Jw[keep]
         ff = fw[keep] + Jf @ step
