@@ -311,8 +311,15 @@ class MeanScreen(Screen):
         self.PC = self.P @ self.C
         self.PCP = PR @ PR.T
         self._parts = False  # the add-then-remove parts: computed when first needed
+        self._first = False  # the remove-then-add parts: the same
+
+    def _remove_first_parts(self):
+        """S0_c, E0_c (entry-major) and, on large pools, gain_c = trace(S0_c^-1 E0_c)."""
+        if self._first:
+            return
+        self._first = True
         p = self.p
-        PPR = np.hstack([self.P, PR])
+        PPR = np.hstack([self.P, self.PR])
 
         def block(a, b):
             rb = self.rows[a:b]
@@ -354,6 +361,7 @@ class MeanScreen(Screen):
         """Values after the swap (remove-then-add form), computed for the candidates a cheap
         bound cannot rule out: with S_c >= S0_c >= I and ``B_c P_- R = B_c P R + K_c Z^T R``,
         ``trace(S_c^-1 E_c) <= (sqrt(gain_c) + ||K_c||_F ||Z^T R||_2)^2``."""
+        self._remove_first_parts()
         r, p = self.r, self.p
         sigma = float(np.linalg.norm(Z.T @ self.R, 2))
 
