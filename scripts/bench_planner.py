@@ -13,8 +13,13 @@ Prints figures measured in one run (ratios, not absolute targets):
    test poses.
 
 4. Whole plans before/after in the same run (``legacy()``: every candidate evaluated at every
-   exchange position, one joint SLSQP): UR10 combined, 200 test poses, m = 30, N = 5k / 20k / 50k,
-   stage times, same design, max RMS error and gap; m = 10 at N = 5k.
+   exchange position, one joint SLSQP, the bound's full certificate): UR10 combined, 200 test
+   poses, m = 30, N = 5k / 20k / 50k, stage times, same design, max RMS error and gap; m = 10
+   and m = 100 at N = 5k. With ``--baseline DIR`` (a checkout of an earlier commit, e.g.
+   ``git worktree add /tmp/base e1217e7``) each case is also planned by that code in a child
+   process, alternated with this one, and the CPU and wall ratios and plan identity printed.
+   Then -j 1 against -j 2 (same plan), the dense sweep's GFLOP/s as a share of numpy's
+   one-thread matrix product measured around it, and the peak memory.
 5. A sweep over m (5..100) for UR10 geometric, UR10 combined and the KR 270 on its track
    (combined), N = 5k: whole plan and stage times.
 6. Refinement: m = 300 on the paper's 2R arm and m = 100 UR10 combined, block-coordinate against
@@ -23,6 +28,7 @@ Prints figures measured in one run (ratios, not absolute targets):
 8. Peak memory (getrusage) of a plan at N = 200k.
 
 Usage: python scripts/bench_planner.py [--robot ur10] [--quick] [--parts 1,2,3,4,...]
+       [--legacy-up-to N] [--baseline DIR]
 """
 
 from __future__ import annotations
@@ -155,14 +161,20 @@ def part_combined(robot_name: str, quick: bool):
 
 @contextlib.contextmanager
 def legacy():
-    """The code paths before issue 13: no screening in the exchange, one joint SLSQP."""
+    """The code paths before issue 13: no screening in the exchange, one joint SLSQP, the
+    relaxation bound certified by the full gradient every time."""
+    from robocal.planning import bound as bound_module
+
     exchange_before, joint_before = planner_module.exchange, refine_blocks.JOINT_VARIABLES
+    bound_before = bound_module.relaxation_bound
     planner_module.exchange = functools.partial(exchange, screen=False)
     refine_blocks.JOINT_VARIABLES = 10**9
+    bound_module.relaxation_bound = functools.partial(bound_before, screen=False)
     try:
         yield
     finally:
         planner_module.exchange, refine_blocks.JOINT_VARIABLES = exchange_before, joint_before
+        bound_module.relaxation_bound = bound_before
 
 
 def combined_problem(robot_name: str, s: int = 200, kind: str = "combined", seed: int = 3):
@@ -190,13 +202,73 @@ def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def part_whole_plans(quick: bool, legacy_up_to: int):
+def _plan_record(N: int, m: int, workers: int = 1) -> dict:
+    """One whole plan of part 4's set-up: CPU and wall seconds, stage times, plan digest."""
+    import hashlib
+
+    problem = combined_problem("ur10")
+    c0, t0 = time.process_time(), time.perf_counter()
+    plan = plan_experiments(problem, _options(m, N), workers=workers)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    d = plan_to_dict(plan)
+    for key in ("elapsed", "diagnostics"):  # timings differ from run to run
+        d.pop(key, None)
+    return {"wall": wall, "cpu": cpu, "stages": dict(plan.diagnostics.stage_seconds),
+            "rms": plan.evaluation.max_rms_error, "gap": plan.lower_bound.gap,
+            "digest": hashlib.sha256(dumps_plan(d).encode()).hexdigest()[:16]}
+
+
+def _baseline_record(baseline: str, N: int, m: int) -> dict:
+    """The same plan computed by the robocal of another checkout (``--baseline``, e.g. a git
+    worktree of an earlier commit), in a child process that imports it first."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=os.path.abspath(baseline))
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--child", f"{N},{m}"],
+                         env=env, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def _stage_text(rec: dict) -> str:
+    st = rec["stages"]
+    return " + ".join(f"{k} {st[k]:.1f}" for k in ("pool", "bound", "exchange", "refine") if k in st)
+
+
+def dense_sweep_share(N: int = 5000) -> tuple[float, float]:
+    """GFLOP/s of one dense exchange sweep (every candidate evaluated, UR10 combined, 200 test
+    poses, m = 30) and numpy's one-thread matrix product measured just before and after it."""
+    problem = combined_problem("ur10")
+    pool = build_pool(problem.model, N // 25, 24, 300.0, problem.row_sigma,
+                      np.random.default_rng(0))
+    n, r, p = pool.rows.shape
+    obj = TestPose(problem.scaled_test_rows())
+    start = greedy_start(pool.rows, 30, np.random.default_rng(1), random_first=10)
+    g0 = gemm_gflops()
+    _, t = _timed(exchange, pool.rows, obj, start, max_sweeps=1, screen=False)
+    gemm = 0.5 * (g0 + gemm_gflops())
+    return sweep_flops(n, r, p, 200) * 30 / t / 1e9, gemm
+
+
+def part_whole_plans(quick: bool, legacy_up_to: int, baseline: str | None = None):
     problem = combined_problem("ur10")
     cases = [(5000, 30), (5000, 10)] if quick else [(5000, 30), (20000, 30), (50000, 30),
                                                     (5000, 10), (5000, 100)]
     print("== 4. whole plan, UR10 combined (30 parameters), 200 test poses, 2 starts: "
-          "before (legacy) / after, same run")
+          "before (legacy) / after, same run" + (f"; baseline {baseline} alternated" if baseline
+                                                 else ""))
     for N, m in cases:
+        if baseline:  # the other checkout first, then this one: alternated, same load
+            base = _baseline_record(baseline, N, m)
+            now = _plan_record(N, m)
+            print(f"   N = {N:6d}, m = {m:3d}: now {now['wall']:6.1f} s wall, {now['cpu']:6.1f} s CPU"
+                  f" ({_stage_text(now)}); baseline {base['wall']:6.1f} s wall, {base['cpu']:6.1f}"
+                  f" s CPU ({_stage_text(base)}): {base['cpu'] / now['cpu']:.2f}x CPU, "
+                  f"{base['wall'] / now['wall']:.2f}x wall; max RMS {now['rms'] * 1e3:.5f} / "
+                  f"{base['rms'] * 1e3:.5f} mm, gap {now['gap']:+.2%} / {base['gap']:+.2%}, "
+                  f"same plan: {now['digest'] == base['digest']}", flush=True)
         opts = _options(m, N)
         plan, t = _timed(plan_experiments, problem, opts)
         line = (f"   N = {N:6d}, m = {m:3d}: after {t:6.1f} s ({_stages(plan)}), max RMS "
@@ -209,6 +281,15 @@ def part_whole_plans(quick: bool, legacy_up_to: int):
                      f"{old.evaluation.max_rms_error * 1e3:.5f} mm: {t_old / t:.1f}x, "
                      f"same plan: {same}")
         print(line, f"; peak {_peak_mb():.0f} MB", flush=True)
+    N = 5000 if quick else 20000
+    one, two = _plan_record(N, 30, workers=1), _plan_record(N, 30, workers=2)
+    print(f"   -j 1 / -j 2 (threads over candidate blocks), N = {N}, m = 30: {one['wall']:.1f} s"
+          f" / {two['wall']:.1f} s wall: {one['wall'] / two['wall']:.2f}x ({_stage_text(one)} / "
+          f"{_stage_text(two)}), same plan: {one['digest'] == two['digest']}")
+    rate, gemm = dense_sweep_share()
+    print(f"   dense sweep (every candidate evaluated, N = 5000): {rate:.2f} GFLOP/s, "
+          f"{rate / gemm:.0%} of numpy's one-thread matrix product ({gemm:.2f} GFLOP/s, same run)")
+    print(f"   peak memory so far: {_peak_mb():.0f} MB")
 
 
 def part_m_sweep(quick: bool):
@@ -280,7 +361,7 @@ def part_memory(quick: bool):
 
 PARTS = {1: lambda a: part_d_optimal("ur10", a.quick), 2: None,
          3: lambda a: part_combined(a.robot, a.quick),
-         4: lambda a: part_whole_plans(a.quick, a.legacy_up_to),
+         4: lambda a: part_whole_plans(a.quick, a.legacy_up_to, a.baseline),
          5: lambda a: part_m_sweep(a.quick), 6: lambda a: part_refinement(a.quick),
          7: lambda a: part_jobs(a.quick), 8: lambda a: part_memory(a.quick)}
 
@@ -293,7 +374,17 @@ def main(argv=None) -> int:
                         help="parts to run, comma separated (part 1 includes 2)")
     parser.add_argument("--legacy-up-to", type=int, default=20000,
                         help="largest N whose whole plan is also run the legacy way (slow)")
+    parser.add_argument("--baseline", default=None,
+                        help="a checkout of robocal (e.g. `git worktree add /tmp/base e1217e7`) "
+                             "whose whole plans part 4 alternates with this one's")
+    parser.add_argument("--child", default=None, help=argparse.SUPPRESS)  # N,m: one plan, JSON
     args = parser.parse_args(argv)
+    if args.child:
+        import json
+
+        N, m = (int(x) for x in args.child.split(","))
+        print(json.dumps(_plan_record(N, m)))
+        return 0
     with threadpool_limits(limits=1, user_api="blas"):
         for k in (int(x) for x in args.parts.split(",")):
             if PARTS.get(k) is not None:
