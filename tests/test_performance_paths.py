@@ -225,3 +225,24 @@ def test_refine_rows_in_one_call_are_the_separate_rows():
     Bm, dBm = d.rows_and_derivatives(x)
     np.testing.assert_array_equal(Bm, B * d.row_mask[:, :, None])
     np.testing.assert_array_equal(dBm, dB * d.row_mask[:, None, :, None])
+
+
+# -- threads in the dense exchange --------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["D", "A", "test-pose", "E"])
+def test_dense_exchange_on_threads_is_the_serial_one(name, monkeypatch):
+    """Every candidate evaluated (no screen) on three threads over fixed chunks: the same design
+    and value as one thread, for candidate-wise criteria and for a criterion (E) whose additions
+    screen the whole pool (then not split)."""
+    from robocal.criteria import base, get_criterion
+    from robocal.planning import exchange as exchange_module
+
+    monkeypatch.setattr(base, "CHUNK", 64)
+    monkeypatch.setattr(exchange_module, "CHUNK", 64)
+    rows, G = random_rows(400, 3, 6, 31), random_test_rows(8, 3, 6, 32)
+    crit = get_criterion(name).bind(G)
+    start = greedy_start(rows, 5, np.random.default_rng(2))
+    one = exchange(rows, crit, start, screen=False)
+    three = exchange(rows, crit, start, screen=False, workers=3)
+    assert one.design == three.design and one.value == three.value
+    assert exchange_module._candidatewise(crit) == (name != "E")

@@ -16,6 +16,7 @@ import scipy.linalg
 from ..criteria.base import CHUNK, Criterion
 from ..criteria.d_optimality import DOptimality
 from . import screening
+from .parallel import map_blocks
 
 IMPROVEMENT_RTOL = 1e-7
 """An exchange must lower the objective by this fraction to be made."""
@@ -94,6 +95,24 @@ def repair(rows: np.ndarray, design) -> list[int]:
     return design
 
 
+def _candidatewise(criterion: Criterion) -> bool:
+    """Whether the criterion's additions value each candidate by itself (the base class's
+    chunked rank-r updates), so that blocks of the pool may be evaluated separately."""
+    from ..criteria.test_pose import TestRowsCriterion
+
+    return type(criterion).additions in (Criterion.additions, TestRowsCriterion.additions)
+
+
+def _additions(criterion: Criterion, M: np.ndarray, rows: np.ndarray, naive: bool,
+               workers: int) -> np.ndarray:
+    """``criterion.additions`` over the pool; with ``workers > 1`` on threads over its fixed
+    chunks of ``CHUNK`` candidates (the same values: each chunk is computed as in one call)."""
+    if workers > 1 and not naive and len(rows) > CHUNK and _candidatewise(criterion):
+        return map_blocks(lambda a, b: criterion.additions(M, rows[a:b]), len(rows), CHUNK,
+                          workers)
+    return criterion.additions(M, rows, naive=naive)
+
+
 def exchange(rows: np.ndarray, criterion: Criterion, start, max_sweeps: int = 50,
              should_stop=lambda: False, naive: bool = False, screen: bool = True,
              workers: int = 1) -> ExchangeResult:
@@ -105,7 +124,7 @@ def exchange(rows: np.ndarray, criterion: Criterion, start, max_sweeps: int = 50
     ``screen`` (default) uses the criterion's exact screening where it has one
     (:mod:`robocal.planning.screening`: same design, few candidates evaluated); ``screen=False``
     evaluates every candidate at every position (the reference it is benchmarked against).
-    ``workers``: threads over candidate blocks (same design for any number).
+    ``workers``: threads over candidate blocks, screened or not (same design for any number).
     """
     design = [int(c) for c in start]
     M = information(rows, design)
@@ -133,7 +152,7 @@ def exchange(rows: np.ndarray, criterion: Criterion, start, max_sweeps: int = 50
                                               scr.lower_bounds(i, value), threshold, others)
                 better = c >= 0 and best < threshold
             else:
-                vals = criterion.additions(M_minus, rows, naive=naive)
+                vals = _additions(criterion, M_minus, rows, naive, workers)
                 vals[others] = np.inf
                 c = int(np.argmin(vals))
                 better = (np.isfinite(vals[c]) and not np.isfinite(value)) or (
