@@ -192,7 +192,14 @@ def _batch_values(criterion: Criterion, info: np.ndarray, M0: np.ndarray, subset
     """Values of ``M0 + sum of info[c]`` for each row of ``subsets`` (k, j) of candidate indices,
     by one batched eigendecomposition per chunk (the identifiability check) and the criterion's
     batched values; inf where a design does not identify every parameter."""
-    out = np.full(len(subsets), np.inf)
+    return _batch_values_many((criterion,), info, M0, subsets)[0]
+
+
+def _batch_values_many(criteria, info: np.ndarray, M0: np.ndarray, subsets: np.ndarray
+                       ) -> np.ndarray:
+    """:func:`_batch_values` of several criteria (len(criteria), k): one GEMM and one batched
+    eigendecomposition per chunk serve them all."""
+    out = np.full((len(criteria), len(subsets)), np.inf)
     N, p = len(info), len(M0)
     flat = info.reshape(N, p * p)
     for a in range(0, len(subsets), BATCH):
@@ -202,7 +209,8 @@ def _batch_values(criterion: Criterion, info: np.ndarray, M0: np.ndarray, subset
         Ms = M0[None] + (indicator @ flat).reshape(-1, p, p)  # one GEMM for the whole chunk
         ok, w = batched_identified(Ms)
         if np.any(ok):
-            out[a : a + BATCH][ok] = criterion._values(Ms[ok], w[ok])
+            for k, criterion in enumerate(criteria):
+                out[k, a : a + BATCH][ok] = criterion._values(Ms[ok], w[ok])
     return out
 
 
@@ -214,22 +222,93 @@ def exhaustive_search(rows: np.ndarray, criterion: Criterion, m: int) -> ExactRe
     """The best m-subset by enumeration of every one, evaluated in batches
     (:func:`_batch_values`; per-subset rank-r updates cost more in call overhead than they save
     at these sizes)."""
+    return exhaustive_searches(rows, (criterion,), m)[0]
+
+
+RIDGE_RTOL = 1e-12
+"""Ridge of the enumeration's lower bounds, relative to trace(M) / p (:func:`_ridged_values`)."""
+
+
+def _monotone(criterion: Criterion) -> bool:
+    """True when the value falls as M grows in the Loewner order and is cheap without
+    eigenvalues (the enumeration's fast path, :func:`_ridged_values`)."""
+    return isinstance(criterion, (TestPose, TestPoseMean, AOptimality, DOptimality))
+
+
+def _ridged_values(criterion: Criterion, Ms: np.ndarray) -> np.ndarray:
+    """Values of ``Ms + delta I`` (delta = RIDGE_RTOL trace(M) / p > 0 per matrix) for a
+    :func:`_monotone` criterion: as ``M + delta I`` is above M in the Loewner order, each is a
+    lower bound of the criterion's value at M (inf when M does not identify), computed without
+    an eigendecomposition (LU factorisations only); -inf where the arithmetic fails."""
+    p = Ms.shape[-1]
+    delta = RIDGE_RTOL * np.maximum(np.trace(Ms, axis1=1, axis2=2), 1e-300) / p
+    R = Ms + delta[:, None, None] * np.eye(p)
+    try:
+        if isinstance(criterion, DOptimality):  # -log det (O1 ranks as D)
+            sign, logdet = np.linalg.slogdet(R)
+            out = np.where(sign > 0, -logdet, -np.inf)
+        elif isinstance(criterion, AOptimality):
+            out = np.trace(np.linalg.inv(R), axis1=1, axis2=2)
+        else:  # test-pose, test-pose-mean: solves with the test rows only
+            out = np.asarray(criterion._values(R, None), dtype=float)
+    except np.linalg.LinAlgError:
+        return np.full(len(Ms), -np.inf)
+    return np.where(np.isnan(out), -np.inf, out)
+
+
+def exhaustive_searches(rows: np.ndarray, criteria, m: int) -> list[ExactResult]:
+    """:func:`exhaustive_search` for each of ``criteria`` in one enumeration (the batched
+    information matrices, and their eigenvalues where needed, are shared).
+
+    Criteria that fall as M grows (test-pose, test-pose-mean, A, D, O1: :func:`_monotone`) are
+    enumerated by certified lower bounds: every design's value at ``M + delta I``
+    (:func:`_ridged_values`, LU factorisations, no eigendecomposition), then in each batch the
+    designs in increasing order of that bound get the exact value (:meth:`Criterion.value`: the
+    identifiability test included) until the bound reaches the best exact value found; no design
+    left out can be better. E and the condition number use one batched eigendecomposition."""
     N, _, p = rows.shape
     info = np.einsum("crp,crq->cpq", rows, rows)
-    best_value, best_design = np.inf, tuple(range(m))
-    M0 = np.zeros((p, p))
+    flat = info.reshape(N, p * p)
+    best_value = np.full(len(criteria), np.inf)
+    best_design = [tuple(range(m))] * len(criteria)
+    fast = [_monotone(c) for c in criteria]
+    slow = [k for k, f in enumerate(fast) if not f]
     it = itertools.combinations(range(N), m)
     while True:
         chunk = np.array(list(itertools.islice(it, BATCH)), dtype=np.intp)
         if len(chunk) == 0:
             break
-        vals = _batch_values(criterion, info, M0, chunk)
-        c = int(np.argmin(vals))
-        if _better(float(vals[c]), best_value):
-            best_value, best_design = float(vals[c]), tuple(int(x) for x in chunk[c])
-    value = criterion.value(_information(rows, best_design))
-    return ExactResult(best_design, float(value), True, "exhaustive", subset_count(N, m),
-                       subset_count(N, m))
+        indicator = np.zeros((len(chunk), N))
+        np.put_along_axis(indicator, chunk, 1.0, axis=1)
+        Ms = (indicator @ flat).reshape(-1, p, p)  # one GEMM for the whole chunk
+        identified = None
+        for k, criterion in enumerate(criteria):
+            if not fast[k]:
+                continue
+            lower = _ridged_values(criterion, Ms)
+            if not np.isfinite(best_value[k]):  # none found yet: skip the unidentified at once
+                if identified is None:
+                    identified = batched_identified(Ms)[0]
+                lower[~identified] = np.inf
+            for j in np.argsort(lower, kind="stable"):
+                if not lower[j] < best_value[k]:
+                    break
+                v = criterion.value(Ms[j])
+                if _better(v, best_value[k]):
+                    best_value[k], best_design[k] = v, tuple(int(x) for x in chunk[j])
+        if slow:
+            ok, w = batched_identified(Ms)
+            if not np.any(ok):
+                continue
+            for k in slow:
+                vals = np.full(len(chunk), np.inf)
+                vals[ok] = criteria[k]._values(Ms[ok], w[ok])
+                c = int(np.argmin(vals))
+                if _better(float(vals[c]), best_value[k]):
+                    best_value[k], best_design[k] = float(vals[c]), tuple(int(x) for x in chunk[c])
+    count = subset_count(N, m)
+    return [ExactResult(d, float(crit.value(_information(rows, d))), True, "exhaustive", count,
+                        count) for crit, d in zip(criteria, best_design)]
 
 
 def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=None,
@@ -313,6 +392,16 @@ SMALL_POOL = 64
 SMALL_POOL_STARTS = 24
 """Exchange starts at least, on a small pool."""
 
+SMALL_POOL_MAX_STARTS = 96
+"""Exchange starts at most, on a small pool."""
+
+SMALL_POOL_START_BUDGET = 15_360
+"""Exchange starts on a small pool: this many (candidates x experiments) units in all, between
+SMALL_POOL_STARTS and SMALL_POOL_MAX_STARTS (96 starts up to N m = 160, e.g. 20 candidates and
+m = 8; 24 from N m = 640). A start's cost grows with N m; on the 6-axis battery of
+``scripts/bench_exact.py`` (16-20 candidates) 24 starts missed the optimum in 4 of 112 cases,
+48 in 1 of those 4 and 96 in none."""
+
 
 def start_random_first(pool_size: int, m: int) -> int:
     """Random candidates an exchange start begins with (the rest is greedy D-optimal): the
@@ -322,12 +411,63 @@ def start_random_first(pool_size: int, m: int) -> int:
     return m if pool_size <= SMALL_POOL else max(1, m // 3)
 
 
-def small_pool_starts(pool_size: int, starts: int) -> int:
-    """Exchange starts for a pool: more on small pools, where a start costs little and the
-    exchange alone often stops at a local optimum."""
-    return max(starts, SMALL_POOL_STARTS) if pool_size <= SMALL_POOL else starts
+def small_pool_starts(pool_size: int, starts: int, m: int) -> int:
+    """Exchange starts for a pool of ``pool_size`` candidates and m experiments: more on small
+    pools, where a start costs little and the exchange alone often stops at a local optimum
+    (:data:`SMALL_POOL_START_BUDGET`); ``starts`` (the user's) on large pools or when more."""
+    if pool_size > SMALL_POOL:
+        return starts
+    budgeted = SMALL_POOL_START_BUDGET // max(1, pool_size * int(m))
+    return max(starts, min(SMALL_POOL_MAX_STARTS, max(SMALL_POOL_STARTS, budgeted)))
 
 
+PAIR_EXCHANGE_RTOL = 1e-7
+"""A pair exchange must lower the value by this fraction to be made (as the exchange's)."""
+
+
+def pair_exchange(rows: np.ndarray, criterion: Criterion, design, max_rounds: int = 20):
+    """Improve ``design`` by exchanging two experiments at once: for every pair of positions,
+    the best pair of candidates to put back (possibly the same), the pair's second candidate
+    evaluated over the whole pool by the criterion's rank-r updates
+    (:meth:`~robocal.criteria.Criterion.additions`). Escapes the local optima of the one-at-a-
+    time exchange (two experiments that only help together); deterministic (ties keep the
+    design). Returns (design, value, rounds); rounds stop when no pair exchange helps.
+
+    Cost per round: C(m, 2) (N - m + 2) additions over N candidates: for small pools."""
+    N = len(rows)
+    design = [int(c) for c in design]
+    m = len(design)
+    info = np.einsum("crp,crq->cpq", rows, rows)
+    M = info[design].sum(axis=0)
+    value = criterion.value(M)
+    rounds = 0
+    improved = m >= 2 and np.isfinite(value)
+    while improved and rounds < max_rounds:
+        improved, rounds = False, rounds + 1
+        for a in range(m):
+            for b in range(a + 1, m):
+                i, j = design[a], design[b]
+                others = [c for k, c in enumerate(design) if k not in (a, b)]
+                M2 = M - info[i] - info[j]
+                threshold = value - PAIR_EXCHANGE_RTOL * abs(value)
+                best, pair = threshold, None
+                blocked = np.zeros(N, dtype=bool)
+                blocked[others] = True
+                for c in np.flatnonzero(~blocked):
+                    vals = criterion.additions(M2 + info[c], rows)
+                    vals[blocked] = np.inf
+                    vals[: c + 1] = np.inf  # each unordered pair once: d > c
+                    d = int(np.argmin(vals))
+                    if vals[d] < best:
+                        best, pair = float(vals[d]), (int(c), d)
+                if pair is None or set(pair) == {i, j}:
+                    continue
+                M_new = M2 + info[pair[0]] + info[pair[1]]
+                v_new = criterion.value(M_new)  # exact, not the updated estimate
+                if v_new < threshold:
+                    design[a], design[b] = pair
+                    M, value, improved = M_new, v_new, True
+    return tuple(design), float(value), rounds
 
 
 def prove_on_pool(rows: np.ndarray, criterion: Criterion, m: int, best, bound=None):
@@ -349,5 +489,5 @@ def prove_on_pool(rows: np.ndarray, criterion: Criterion, m: int, best, bound=No
 
 
 __all__ = ["BOUNDED_CRITERIA", "BRANCH_MAX_NODES", "EXHAUSTIVE_MAX_SUBSETS", "ExactResult",
-           "branch_and_bound", "exact_search", "exhaustive_search", "has_bound", "node_bound",
+           "branch_and_bound", "exact_search", "exhaustive_search", "exhaustive_searches", "has_bound", "node_bound", "pair_exchange",
            "prove_on_pool", "small_pool_starts", "start_random_first", "subset_count"]
