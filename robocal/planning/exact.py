@@ -6,9 +6,11 @@ inf for designs that do not identify every parameter: reciprocal condition numbe
 ``RCOND_MIN``, not merely a successful Cholesky factorisation).
 
 * **Exhaustive** (``C(N, m) <= EXHAUSTIVE_MAX_SUBSETS``): every subset, evaluated in batches
-  (``M~_S = sum_c B~_c^T B~_c`` from the candidates' precomputed rank-r terms; one batched
-  eigendecomposition gives the identifiability check and most criteria's values). Proves the
-  optimum for every criterion.
+  (``M~_S = sum_c B~_c^T B~_c`` from the candidates' precomputed rank-r terms). Criteria that
+  fall as M~ grows (test-pose, test-pose-mean, A, D, O1) get a certified lower bound of every
+  subset from ``M~_S + delta I`` (LU factorisations only) and the exact value, identifiability
+  test included, only where that bound beats the best found; E and the condition number use
+  one batched eigendecomposition. Proves the optimum for every criterion.
 * **Branch and bound** otherwise, for the criteria whose value is a convex function of the
   relaxed weights ``w`` (``M(w) = sum_c w_c B~_c^T B~_c``): test-pose (max_j eta_j: a maximum of
   convex functions), test-pose-mean and A (linear in M^-1), D and O1 (-log det M, O1 ranks
@@ -45,8 +47,10 @@ from ..criteria.e_optimality import EOptimality
 from ..criteria.test_pose import TestPose, test_pose_eta
 from ..criteria.test_pose_mean import TestPoseMean
 
-EXHAUSTIVE_MAX_SUBSETS = 20_000
-"""Pools with at most this many m-subsets are enumerated (about a second)."""
+EXHAUSTIVE_MAX_SUBSETS = 50_000
+"""Pools with at most this many m-subsets are enumerated: 2-6 s for a 6-axis arm with 3
+reflectors (p = 33, 43 758 subsets, 2 cores under load), less than the branch and bound's
+time limit on pools where its relaxation bound is too weak to prune (m close to N / 2)."""
 
 BRANCH_MAX_NODES = 5_000
 """Branch and bound gives up (unproven) after this many bounded nodes..."""
@@ -411,63 +415,18 @@ def start_random_first(pool_size: int, m: int) -> int:
     return m if pool_size <= SMALL_POOL else max(1, m // 3)
 
 
-def small_pool_starts(pool_size: int, starts: int, m: int) -> int:
+def small_pool_starts(pool_size: int, starts: int, m: int, exact: bool = False) -> int:
     """Exchange starts for a pool of ``pool_size`` candidates and m experiments: more on small
     pools, where a start costs little and the exchange alone often stops at a local optimum
-    (:data:`SMALL_POOL_START_BUDGET`); ``starts`` (the user's) on large pools or when more."""
+    (:data:`SMALL_POOL_START_BUDGET`); ``starts`` (the user's) on large pools or when more.
+    With ``exact`` (the planner's exact search runs) on a pool it enumerates, the enumeration
+    decides the design: SMALL_POOL_STARTS."""
     if pool_size > SMALL_POOL:
         return starts
+    if exact and subset_count(pool_size, m) <= EXHAUSTIVE_MAX_SUBSETS:
+        return max(starts, SMALL_POOL_STARTS)
     budgeted = SMALL_POOL_START_BUDGET // max(1, pool_size * int(m))
     return max(starts, min(SMALL_POOL_MAX_STARTS, max(SMALL_POOL_STARTS, budgeted)))
-
-
-PAIR_EXCHANGE_RTOL = 1e-7
-"""A pair exchange must lower the value by this fraction to be made (as the exchange's)."""
-
-
-def pair_exchange(rows: np.ndarray, criterion: Criterion, design, max_rounds: int = 20):
-    """Improve ``design`` by exchanging two experiments at once: for every pair of positions,
-    the best pair of candidates to put back (possibly the same), the pair's second candidate
-    evaluated over the whole pool by the criterion's rank-r updates
-    (:meth:`~robocal.criteria.Criterion.additions`). Escapes the local optima of the one-at-a-
-    time exchange (two experiments that only help together); deterministic (ties keep the
-    design). Returns (design, value, rounds); rounds stop when no pair exchange helps.
-
-    Cost per round: C(m, 2) (N - m + 2) additions over N candidates: for small pools."""
-    N = len(rows)
-    design = [int(c) for c in design]
-    m = len(design)
-    info = np.einsum("crp,crq->cpq", rows, rows)
-    M = info[design].sum(axis=0)
-    value = criterion.value(M)
-    rounds = 0
-    improved = m >= 2 and np.isfinite(value)
-    while improved and rounds < max_rounds:
-        improved, rounds = False, rounds + 1
-        for a in range(m):
-            for b in range(a + 1, m):
-                i, j = design[a], design[b]
-                others = [c for k, c in enumerate(design) if k not in (a, b)]
-                M2 = M - info[i] - info[j]
-                threshold = value - PAIR_EXCHANGE_RTOL * abs(value)
-                best, pair = threshold, None
-                blocked = np.zeros(N, dtype=bool)
-                blocked[others] = True
-                for c in np.flatnonzero(~blocked):
-                    vals = criterion.additions(M2 + info[c], rows)
-                    vals[blocked] = np.inf
-                    vals[: c + 1] = np.inf  # each unordered pair once: d > c
-                    d = int(np.argmin(vals))
-                    if vals[d] < best:
-                        best, pair = float(vals[d]), (int(c), d)
-                if pair is None or set(pair) == {i, j}:
-                    continue
-                M_new = M2 + info[pair[0]] + info[pair[1]]
-                v_new = criterion.value(M_new)  # exact, not the updated estimate
-                if v_new < threshold:
-                    design[a], design[b] = pair
-                    M, value, improved = M_new, v_new, True
-    return tuple(design), float(value), rounds
 
 
 def prove_on_pool(rows: np.ndarray, criterion: Criterion, m: int, best, bound=None):
@@ -489,5 +448,6 @@ def prove_on_pool(rows: np.ndarray, criterion: Criterion, m: int, best, bound=No
 
 
 __all__ = ["BOUNDED_CRITERIA", "BRANCH_MAX_NODES", "EXHAUSTIVE_MAX_SUBSETS", "ExactResult",
-           "branch_and_bound", "exact_search", "exhaustive_search", "exhaustive_searches", "has_bound", "node_bound", "pair_exchange",
-           "prove_on_pool", "small_pool_starts", "start_random_first", "subset_count"]
+           "branch_and_bound", "exact_search", "exhaustive_search", "exhaustive_searches",
+           "has_bound", "node_bound", "prove_on_pool", "small_pool_starts", "start_random_first",
+           "subset_count"]

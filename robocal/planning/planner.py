@@ -202,7 +202,8 @@ def _plan(problem: Problem, options: PlannerOptions, executor, progress, candida
     interrupted = False
     bound: RelaxationBound | None = None
     seeds = [int(s) for s in rng.integers(0, 2**31 - 1,
-                                           size=small_pool_starts(len(pool), options.starts, m))]
+                                           size=small_pool_starts(len(pool), options.starts, m,
+                                                                  options.exact))]
     seed_designs = [() for _ in seeds]
     t = time.perf_counter()
     if criterion.bounded:
