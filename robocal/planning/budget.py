@@ -12,7 +12,9 @@
 * **time** (s) per stage from rates measured on a 2-core machine with one BLAS thread: pool
   building per configuration and per candidate, the relaxation bound per candidate (3000
   iterations at most), each exchange sweep per candidate and position (about 3 microseconds), the refinement
-  per experiment (it grows with m and the joint count). The figures are the order of magnitude,
+  per experiment (it grows with m and the joint count), the exact search on small pools
+  (:func:`robocal.planning.exact.exact_seconds`; exchange starts as the planner runs them,
+  :func:`~robocal.planning.exact.small_pool_starts`). The figures are the order of magnitude,
   not a promise; they decide only what is absurd.
 
 :func:`check_budget` refuses (:class:`~robocal.errors.InvalidInput`), naming the scenario key to
@@ -130,12 +132,16 @@ def estimate(problem, options, candidates=None, available: int | None = None) ->
     configurations = len(candidates) if candidates is not None else int(options.candidates)
     N = configurations * loads_per_configuration(model, options)
     memory = 8.0 * N * (2 * r * p + 24 * n + 2 * s + 110) + OVERHEAD_BYTES
+    from .exact import exact_seconds, small_pool_starts
+
+    starts = small_pool_starts(N, options.starts, m, options.exact)  # more on small pools
     stages = {
         "pool": configurations * n * _POOL_PER_CONFIGURATION_JOINT + N * _POOL_PER_CANDIDATE,
         "bound": (_BOUND_PER_CANDIDATE * N * (1 + r * p / 100) * options.bound_iterations / 3000
                   if options.criterion.bounded else 0.0),
-        "exchange": (options.starts * min(options.max_sweeps + 4, SWEEPS_PER_START) * m * N
+        "exchange": (starts * min(options.max_sweeps + 4, SWEEPS_PER_START) * m * N
                      * _EXCHANGE_PER_EVALUATION * (1 + r * p * (p + s) / 1e5)),
+        "exact": (exact_seconds(N, m, p, options.criterion) if options.exact else 0.0),
         "refine": (_REFINE_PER_EXPERIMENT * m * (n + 3) ** 2
                    if options.refine and candidates is None else 0.0),
     }
@@ -176,6 +182,7 @@ def check_budget(problem, options, candidates=None, available: int | None = None
                  "exchange": _pool_keys(budget, options, user_pool)
                  + f", starts (now {options.starts}) or [calibration] experiments (now "
                    f"{options.experiments})",
+                 "exact": _pool_keys(budget, options, user_pool),
                  "refine": f"set [planner] refine = false or lower [calibration] experiments (now "
                            f"{options.experiments})"}[worst]
         raise InvalidInput(

@@ -7,9 +7,9 @@ inf for designs that do not identify every parameter: reciprocal condition numbe
 
 * **Exhaustive** (``C(N, m) <= EXHAUSTIVE_MAX_SUBSETS``): every subset, evaluated in batches
   (``M~_S = sum_c B~_c^T B~_c`` from the candidates' precomputed rank-r terms). Criteria that
-  fall as M~ grows (test-pose, test-pose-mean, A, D, O1) get a certified lower bound of every
+  fall as M~ grows (test-pose, test-pose-mean, D, O1) get a certified lower bound of every
   subset from ``M~_S + delta I`` (LU factorisations only) and the exact value, identifiability
-  test included, only where that bound beats the best found; E and the condition number use
+  test included, only where that bound beats the best found; A, E and the condition number use
   one batched eigendecomposition. Proves the optimum for every criterion.
 * **Branch and bound** otherwise, for the criteria whose value is a convex function of the
   relaxed weights ``w`` (``M(w) = sum_c w_c B~_c^T B~_c``): test-pose (max_j eta_j: a maximum of
@@ -235,8 +235,9 @@ RIDGE_RTOL = 1e-12
 
 def _monotone(criterion: Criterion) -> bool:
     """True when the value falls as M grows in the Loewner order and is cheap without
-    eigenvalues (the enumeration's fast path, :func:`_ridged_values`)."""
-    return isinstance(criterion, (TestPose, TestPoseMean, AOptimality, DOptimality))
+    eigenvalues (the enumeration's fast path, :func:`_ridged_values`). A also falls, but its
+    trace of the inverse costs more than the eigenvalues it is computed from otherwise."""
+    return isinstance(criterion, (TestPose, TestPoseMean, DOptimality))
 
 
 def _ridged_values(criterion: Criterion, Ms: np.ndarray) -> np.ndarray:
@@ -251,8 +252,6 @@ def _ridged_values(criterion: Criterion, Ms: np.ndarray) -> np.ndarray:
         if isinstance(criterion, DOptimality):  # -log det (O1 ranks as D)
             sign, logdet = np.linalg.slogdet(R)
             out = np.where(sign > 0, -logdet, -np.inf)
-        elif isinstance(criterion, AOptimality):
-            out = np.trace(np.linalg.inv(R), axis1=1, axis2=2)
         else:  # test-pose, test-pose-mean: solves with the test rows only
             out = np.asarray(criterion._values(R, None), dtype=float)
     except np.linalg.LinAlgError:
@@ -264,12 +263,12 @@ def exhaustive_searches(rows: np.ndarray, criteria, m: int) -> list[ExactResult]
     """:func:`exhaustive_search` for each of ``criteria`` in one enumeration (the batched
     information matrices, and their eigenvalues where needed, are shared).
 
-    Criteria that fall as M grows (test-pose, test-pose-mean, A, D, O1: :func:`_monotone`) are
+    Criteria that fall as M grows (test-pose, test-pose-mean, D, O1: :func:`_monotone`) are
     enumerated by certified lower bounds: every design's value at ``M + delta I``
     (:func:`_ridged_values`, LU factorisations, no eigendecomposition), then in each batch the
     designs in increasing order of that bound get the exact value (:meth:`Criterion.value`: the
     identifiability test included) until the bound reaches the best exact value found; no design
-    left out can be better. E and the condition number use one batched eigendecomposition."""
+    left out can be better. A, E and the condition number use one batched eigendecomposition."""
     N, _, p = rows.shape
     info = np.einsum("crp,crq->cpq", rows, rows)
     flat = info.reshape(N, p * p)
@@ -429,6 +428,26 @@ def small_pool_starts(pool_size: int, starts: int, m: int, exact: bool = False) 
     return max(starts, min(SMALL_POOL_MAX_STARTS, max(SMALL_POOL_STARTS, budgeted)))
 
 
+ENUMERATION_SECONDS_PER_SUBSET = (2e-5, 1.4e-4)
+"""Enumeration time per subset, s: a fixed part and one that grows with p^3 (given at p = 33:
+43 758 subsets of a 6-axis arm with 3 reflectors took 1.7 s for D, 3.2 s for test-pose and
+5.9 s for E on 2 cores under load)."""
+
+
+def exact_seconds(pool_size: int, m: int, parameters: int, criterion: Criterion) -> float:
+    """Estimated seconds of the planner's exact search (:func:`exact_search`): enumeration time
+    for the pools it enumerates, the branch and bound's time limit where it runs, else 0."""
+    if m > pool_size:
+        return 0.0
+    count = subset_count(pool_size, m)
+    if count <= EXHAUSTIVE_MAX_SUBSETS:
+        fixed, cubic = ENUMERATION_SECONDS_PER_SUBSET
+        return count * (fixed + cubic * (parameters / 33) ** 3)
+    if has_bound(criterion) and pool_size <= BRANCH_MAX_POOL:
+        return BRANCH_TIME_LIMIT
+    return 0.0
+
+
 def prove_on_pool(rows: np.ndarray, criterion: Criterion, m: int, best, bound=None):
     """The planner's step: the exact search from the exchange's ``best``
     (:class:`~robocal.planning.exchange.ExchangeResult`), branching first on the candidates the
@@ -448,6 +467,6 @@ def prove_on_pool(rows: np.ndarray, criterion: Criterion, m: int, best, bound=No
 
 
 __all__ = ["BOUNDED_CRITERIA", "BRANCH_MAX_NODES", "EXHAUSTIVE_MAX_SUBSETS", "ExactResult",
-           "branch_and_bound", "exact_search", "exhaustive_search", "exhaustive_searches",
-           "has_bound", "node_bound", "prove_on_pool", "small_pool_starts", "start_random_first",
-           "subset_count"]
+           "branch_and_bound", "exact_search", "exact_seconds", "exhaustive_search",
+           "exhaustive_searches", "has_bound", "node_bound", "prove_on_pool", "small_pool_starts",
+           "start_random_first", "subset_count"]
