@@ -17,6 +17,11 @@ certifies ``LB = 2 f_lambda(w) + sum of the m smallest g_c`` <= min_w phi(w) <= 
 saddle point is approached by multiplicative weights on w (the classic multiplicative algorithm
 for L-optimal designs, capped at 1) and exponentiated-gradient ascent on lambda, whose gradient
 is f_j(w) (Danskin). The bound is valid at every iterate, converged or not.
+
+The iterations work on the active set (the candidates whose weight the multiplicative update has
+not driven to nothing). On large pools the certificate, which needs the m smallest g_c over the
+whole pool, is screened (:class:`CertificateScreen`): certified upper bounds of every |g_c| from
+a reference leave only a few candidates besides the active set to compute exactly.
 """
 
 from __future__ import annotations
@@ -184,14 +189,17 @@ class CertificateScreen:
     def reference(self, A: np.ndarray) -> np.ndarray:
         """q_c(A) of every candidate, kept as the new reference."""
         self.A0, self.q0 = A, self._forms(A)
+        self.scale0 = float(np.abs(np.linalg.eigvalsh(A)).max())
         return self.q0
 
     def upper_bounds(self, A: np.ndarray) -> np.ndarray:
-        """Certified upper bounds of every q_c(A), from the reference (N,)."""
+        """Certified upper bounds of every q_c(A), from the reference (N,); the slack covers
+        the rounding of q_c(A0) and of the eigenvalues (about eps p ||A|| ||B~_c||^2)."""
         scale = float(np.abs(np.linalg.eigvalsh(A)).max())
         ub = np.full(self.N, np.inf)
         for alpha in SCREEN_SCALES:
-            beta = float(np.linalg.eigvalsh(A - alpha * self.A0)[-1]) + SCREEN_SLACK * scale
+            beta = (float(np.linalg.eigvalsh(A - alpha * self.A0)[-1])
+                    + SCREEN_SLACK * (scale + alpha * self.scale0))
             ub = np.minimum(ub, alpha * (1 + SCREEN_SLACK) * self.q0 + beta * self.norms)
         return ub
 
