@@ -215,6 +215,8 @@ def _plan_record(N: int, m: int, workers: int = 1) -> dict:
         d.pop(key, None)
     return {"wall": wall, "cpu": cpu, "stages": dict(plan.diagnostics.stage_seconds),
             "rms": plan.evaluation.max_rms_error, "gap": plan.lower_bound.gap,
+            "bound": plan.lower_bound.max_rms_error,
+            "design": hashlib.sha256(plan.q.tobytes() + plan.wrench_world.tobytes()).hexdigest()[:16],
             "digest": hashlib.sha256(dumps_plan(d).encode()).hexdigest()[:16]}
 
 
@@ -268,7 +270,9 @@ def part_whole_plans(quick: bool, legacy_up_to: int, baseline: str | None = None
                   f" s CPU ({_stage_text(base)}): {base['cpu'] / now['cpu']:.2f}x CPU, "
                   f"{base['wall'] / now['wall']:.2f}x wall; max RMS {now['rms'] * 1e3:.5f} / "
                   f"{base['rms'] * 1e3:.5f} mm, gap {now['gap']:+.2%} / {base['gap']:+.2%}, "
-                  f"same plan: {now['digest'] == base['digest']}", flush=True)
+                  f"same design: {now['design'] == base['design']}, same plan file: "
+                  f"{now['digest'] == base['digest']} (bound {now['bound'] / base['bound'] - 1:+.1e}"
+                  " relative)", flush=True)
         opts = _options(m, N)
         plan, t = _timed(plan_experiments, problem, opts)
         line = (f"   N = {N:6d}, m = {m:3d}: after {t:6.1f} s ({_stages(plan)}), max RMS "
@@ -285,7 +289,7 @@ def part_whole_plans(quick: bool, legacy_up_to: int, baseline: str | None = None
     one, two = _plan_record(N, 30, workers=1), _plan_record(N, 30, workers=2)
     print(f"   -j 1 / -j 2 (threads over candidate blocks), N = {N}, m = 30: {one['wall']:.1f} s"
           f" / {two['wall']:.1f} s wall: {one['wall'] / two['wall']:.2f}x ({_stage_text(one)} / "
-          f"{_stage_text(two)}), same plan: {one['digest'] == two['digest']}")
+          f"{_stage_text(two)}), same plan file: {one['digest'] == two['digest']}")
     rate, gemm = dense_sweep_share()
     print(f"   dense sweep (every candidate evaluated, N = 5000): {rate:.2f} GFLOP/s, "
           f"{rate / gemm:.0%} of numpy's one-thread matrix product ({gemm:.2f} GFLOP/s, same run)")
