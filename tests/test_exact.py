@@ -1,9 +1,14 @@
 """Exact designs on small pools (robocal.planning.exact): enumeration against brute force, branch
-and bound against enumeration, the node bound's validity, the planner's proof, and the battery of
-random small problems on which the exchange must find the optimum in >= 95 % of cases."""
+and bound against enumeration, the node bound's validity, the planner's proof, the time estimate
+of the exact search, and the batteries of random small problems (planar; 6-axis geometric and
+combined, from scripts/bench_exact.py) on which the exchange must find the optimum in >= 95 % of
+cases."""
 
+import importlib.util
 import itertools
 import math
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +22,16 @@ from robocal.planning import exact
 from robocal.planning.candidates import build_pool
 
 TOOL_POINTS = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]
+BENCH = Path(__file__).resolve().parent.parent / "scripts" / "bench_exact.py"
+
+
+def bench_module():
+    """scripts/bench_exact.py, whose random 6-axis problems the battery test draws."""
+    spec = importlib.util.spec_from_file_location("bench_exact", BENCH)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules.setdefault(spec.name, module)  # its dataclass looks its module up there
+    spec.loader.exec_module(module)
+    return module
 
 
 @pytest.fixture(scope="module")
@@ -130,7 +145,7 @@ def test_battery_exchange_finds_the_exhaustive_optimum(setup):
     for trial in range(5):
         N = int(rng.integers(16, 41))
         m = int(rng.integers(m_min, 2 * m_min + 1))
-        while exact.subset_count(N, m) > exact.EXHAUSTIVE_MAX_SUBSETS:
+        while exact.subset_count(N, m) > 20_000:  # brute force stays quick
             N -= 1
         cand, rows = pool_rows(setup, N, 100 + trial)
         for crit in criteria(problem):
@@ -148,3 +163,82 @@ def test_battery_exchange_finds_the_exhaustive_optimum(setup):
                 misses.append((trial, N, m, crit.name, found, optimum))
     assert total >= 20
     assert hits >= 0.95 * total, misses
+
+
+def test_exhaustive_searches_share_one_enumeration(setup):
+    """Several criteria in one enumeration give each criterion's own exhaustive optimum, and the
+    certified lower bounds of the fast path are below every exact value."""
+    _, rows = pool_rows(setup, 12, 4)
+    crits = criteria(setup[2])
+    together = exact.exhaustive_searches(rows, crits, 4)
+    for crit, res in zip(crits, together):
+        best, design = brute_force(rows, crit, 4)
+        assert res.value == pytest.approx(best, rel=1e-9), crit.name
+        if exact._monotone(crit):
+            subsets = exact._combinations(range(len(rows)), 4)
+            info = np.einsum("crp,crq->cpq", rows, rows)
+            Ms = info[subsets].sum(axis=1)
+            lower = exact._ridged_values(crit, Ms)
+            values = np.array([crit.value(M) for M in Ms])
+            finite = np.isfinite(values)
+            assert np.all(lower[finite] <= values[finite] + 1e-12 * np.abs(values[finite])), crit.name
+            np.testing.assert_allclose(lower[finite], values[finite], rtol=1e-6)
+
+
+def test_small_pool_starts_budget():
+    assert exact.small_pool_starts(500, 3, 8) == 3  # large pools: the user's starts
+    assert exact.small_pool_starts(18, 3, 7) == exact.SMALL_POOL_MAX_STARTS  # N m = 126
+    assert exact.small_pool_starts(40, 3, 10) == exact.SMALL_POOL_START_BUDGET // 400
+    assert exact.small_pool_starts(64, 3, 12) == exact.SMALL_POOL_STARTS
+    assert exact.small_pool_starts(64, 100, 12) == 100  # more asked: more run
+    # a pool the planner enumerates: the enumeration decides, the starts stay few
+    assert exact.subset_count(18, 7) <= exact.EXHAUSTIVE_MAX_SUBSETS
+    assert exact.small_pool_starts(18, 3, 7, exact=True) == exact.SMALL_POOL_STARTS
+
+
+def test_battery_6_axis_exchange_finds_the_exhaustive_optimum():
+    """Issue 14: random 6-axis problems (UR10 / KR 270 / M-710iC, 3 reflectors; a geometric and
+    a combined model; 16-40 candidates, m from the identifiability minimum to twice it), every
+    criterion: the planner's exchange alone (``exact=False``; on these pools the planner itself
+    enumerates) against the exhaustive optimum over designs that identify every parameter. The
+    larger battery is ``scripts/bench_exact.py``."""
+    bench = bench_module()
+    rng = np.random.default_rng(2024)
+    hits = total = 0
+    misses = []
+    for kind in bench.KINDS:
+        case = bench.battery_case(int(rng.integers(0, 2**31 - 1)), 5_000, kinds=(kind,))
+        crits = [case.criterion(name) for name in CRITERIA]
+        for crit, ref in zip(crits, exact.exhaustive_searches(case.rows, crits, case.m)):
+            if not np.isfinite(ref.value):
+                continue
+            found = bench.planner_on_case(case, crit.name, exact_search=False)
+            total += 1
+            if found.diagnostics.exchange_value <= ref.value + 1e-9 * abs(ref.value):
+                hits += 1
+            else:
+                misses.append((case.label, len(case.rows), case.m, crit.name,
+                               found.diagnostics.exchange_value, ref.value))
+    assert total >= 12
+    assert hits >= 0.95 * total, misses
+
+
+def test_budget_counts_the_exact_search(setup):
+    """The planner's time estimate includes the enumeration of a small pool (per subset, growing
+    as p^3) and the branch and bound's limit where that runs; nothing when exact is off."""
+    from robocal.planning.budget import estimate
+
+    robot, model, problem = setup
+    cand, _ = pool_rows(setup, 16, 11)
+    p = len(model.parameter_names)
+    options = robocal.PlannerOptions(3, refine=False)
+    est = estimate(problem, options, candidates=cand).stage_seconds["exact"]
+    fixed, cubic = exact.ENUMERATION_SECONDS_PER_SUBSET
+    assert est == pytest.approx(560 * (fixed + cubic * (p / 33) ** 3))  # C(16, 3) subsets
+    off = robocal.PlannerOptions(3, refine=False, exact=False)
+    assert estimate(problem, off, candidates=cand).stage_seconds["exact"] == 0.0
+    big, _ = pool_rows(setup, 60, 3)  # C(60, 8) subsets: branch and bound for test-pose
+    bb = robocal.PlannerOptions(8, refine=False)
+    assert estimate(problem, bb, candidates=big).stage_seconds["exact"] == exact.BRANCH_TIME_LIMIT
+    cond = robocal.PlannerOptions(8, criterion="condition", refine=False)
+    assert estimate(problem, cond, candidates=big).stage_seconds["exact"] == 0.0
