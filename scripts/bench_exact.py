@@ -66,11 +66,12 @@ def _model(robot_name: str, kind: str):
     return robot, build_model(robot, kind, get_measurement("position"), 0, FORCE_MAX)
 
 
-def battery_case(seed: int, max_subsets: int, kinds=KINDS) -> Case:
+def battery_case(seed: int, max_subsets: int, kinds=KINDS, min_subsets: int = 0) -> Case:
     """A random small problem of the battery drawn from ``seed``: robot, model kind, pool size N
     (16-40 candidates; combined: a multiple of the loads per configuration), m (from the
     identifiability minimum to twice it), test poses and the user's configurations. (N, m) are
-    drawn again until C(N, m) <= ``max_subsets`` (brute force stays feasible)."""
+    drawn again until ``min_subsets`` < C(N, m) <= ``max_subsets`` (brute force stays
+    feasible)."""
     rng = np.random.default_rng(seed)
     robot_name = ROBOTS[int(rng.integers(len(ROBOTS)))]
     kind = kinds[int(rng.integers(len(kinds)))]
@@ -80,8 +81,8 @@ def battery_case(seed: int, max_subsets: int, kinds=KINDS) -> Case:
     while True:
         configurations = int(rng.integers(math.ceil(16 / loads), 40 // loads + 1))
         m = int(rng.integers(m_min, 2 * m_min + 1))
-        if m <= configurations * loads and exact.subset_count(configurations * loads,
-                                                              m) <= max_subsets:
+        count = exact.subset_count(configurations * loads, m)
+        if m <= configurations * loads and min_subsets < count <= max_subsets:
             break
     span = robot.upper - robot.lower
     test_q = robot.lower + span * rng.random((TEST_POSES, robot.dof))
@@ -125,6 +126,9 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=2024)
     parser.add_argument("--reference-max", type=int, default=100_000,
                         help="largest C(N, m) of a case (the reference enumerates them)")
+    parser.add_argument("--reference-min", type=int, default=0,
+                        help="only cases with more subsets (e.g. 50000: pools the planner does "
+                             "not enumerate)")
     parser.add_argument("--no-planner", action="store_true", help="the exchange alone only")
     parser.add_argument("--max-starts", type=int, default=exact.SMALL_POOL_MAX_STARTS,
                         help="exchange starts at most on a small pool (24: before issue 14's "
@@ -136,7 +140,8 @@ def main(argv=None) -> int:
     gaps: list[float] = []
     t_ex = t_pl = t_ref = 0.0
     for trial in range(args.trials):
-        case = battery_case(int(rng.integers(0, 2**31 - 1)), args.reference_max)
+        case = battery_case(int(rng.integers(0, 2**31 - 1)), args.reference_max,
+                            min_subsets=args.reference_min)
         print(f"trial {trial}: {case.label} N={len(case.rows)} m={case.m} "
               f"C={exact.subset_count(len(case.rows), case.m)}", flush=True)
         t = time.perf_counter()
