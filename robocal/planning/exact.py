@@ -395,15 +395,15 @@ SMALL_POOL = 64
 SMALL_POOL_STARTS = 24
 """Exchange starts at least, on a small pool."""
 
-SMALL_POOL_MAX_STARTS = 96
+SMALL_POOL_MAX_STARTS = 48
 """Exchange starts at most, on a small pool."""
 
 SMALL_POOL_START_BUDGET = 15_360
 """Exchange starts on a small pool: this many (candidates x experiments) units in all, between
-SMALL_POOL_STARTS and SMALL_POOL_MAX_STARTS (96 starts up to N m = 160, e.g. 20 candidates and
-m = 8; 24 from N m = 640). A start's cost grows with N m; on the 6-axis battery of
-``scripts/bench_exact.py`` (16-20 candidates) 24 starts missed the optimum in 4 of 112 cases,
-48 in 1 of those 4 and 96 in none."""
+SMALL_POOL_STARTS and SMALL_POOL_MAX_STARTS (48 starts up to N m = 320, e.g. 32 candidates and
+m = 10; 24 from N m = 640). A start's cost grows with N m. On the 6-axis batteries of
+``scripts/bench_exact.py`` (182 cases of 16-23 candidates) the exchange found the exhaustive
+optimum in 170 cases from 24 starts, 179 from 48 and 180 from 96 (at twice the time of 48)."""
 
 
 def start_random_first(pool_size: int, m: int) -> int:
