@@ -310,7 +310,11 @@ def part_m_sweep(quick: bool):
             if m * r < p:
                 print(f"     m = {m:3d}: n/a (m r = {m * r} < p = {p})")
                 continue
-            plan, t = _timed(plan_experiments, problem, _options(m, N))
+            try:
+                plan, t = _timed(plan_experiments, problem, _options(m, N))
+            except robocal.errors.InvalidInput as err:  # a model without forces: N / 25 poses
+                print(f"     m = {m:3d}: n/a ({err})")
+                continue
             gap = "" if plan.lower_bound is None else f", gap {plan.lower_bound.gap:+.2%}"
             print(f"     m = {m:3d}: {t:6.1f} s ({_stages(plan)}){gap}", flush=True)
 
@@ -318,7 +322,9 @@ def part_m_sweep(quick: bool):
 def part_refinement(quick: bool):
     print("== 6. refinement: block-coordinate (default above "
           f"{refine_blocks.JOINT_VARIABLES} variables) against one joint SLSQP")
-    paper = robocal.load_scenario("scripts/examples/paper_2r_five.toml")
+    from pathlib import Path
+
+    paper = robocal.load_scenario(Path(__file__).resolve().parent / "examples" / "paper_2r_five.toml")
     cases = [("paper 2R arm (elasto-static)", paper.problem, paper.options.force_max, 300, 128),
              ("UR10 combined", combined_problem("ur10"), 300.0, 100, 200)]
     for label, problem, force_max, m, configs in cases[1:] if quick else cases:
