@@ -26,10 +26,10 @@ experiment i (``S_c`` at M_- is >= ``S_c`` at M, so ``L_c`` bounds the decrease)
 the candidates it cannot rule out to that one. The test-pose-mean screen is exact (mean of eta as
 ``trace(C M_c^-1)``, computed remove-then-add where M - B_i^T B_i is well conditioned, see
 :class:`MeanScreen`) and used as a bound minus a margin; on large pools a cheaper first bound
-leaves the exact value only to the candidates that can beat the current one. Both are lowered by ``MARGIN_RTOL`` of the
-larger of the bound and the current value, against rounding (the updates lose about
-eps * cond(T_c) relative; a swap whose T_c is that ill-conditioned has a value far above the
-current one). A candidate whose T_c is not positive definite gets no bound (-inf): it is
+leaves the exact value only to the candidates that can beat the current one. Both are lowered
+by ``MARGIN_RTOL`` of the larger of the bound and the current value, against rounding (the
+updates lose about eps * cond(T_c) relative; a swap whose T_c is that ill-conditioned has a
+value far above the current one). A candidate whose T_c is not positive definite gets no bound (-inf): it is
 evaluated exactly. Candidates are processed in blocks of ``BLOCK``
 (:mod:`robocal.planning.parallel`: threads with ``workers > 1``, same values).
 """
