@@ -403,7 +403,10 @@ def test_live_view_serves_on_loopback_and_renders(tmp_path):
         with urllib.request.urlopen(live.url, timeout=10) as page:
             assert b"meshcat" in page.read().lower()
         if shutil.which("chromium") or shutil.which("chromium-browser"):
-            image = _screenshot(live.url, tmp_path / "live.png", tmp_path / "profile")
+            # a live page (websocket to the server): the original 8 s of virtual time; 2 s hung
+            # Chromium once in six runs here (timeout 120 s)
+            image = _screenshot(live.url, tmp_path / "live.png", tmp_path / "profile",
+                                budget_ms=8000)
             _check_rendered_scene(image, left=0)
     finally:
         live.close()
