@@ -259,6 +259,24 @@ def _ridged_values(criterion: Criterion, Ms: np.ndarray) -> np.ndarray:
     return np.where(np.isnan(out), -np.inf, out)
 
 
+def _certified_best(criterion: Criterion, Ms: np.ndarray, best: float) -> tuple[float, int]:
+    """The lowest exact value among ``Ms`` (k, p, p) if below ``best``, for a :func:`_monotone`
+    criterion: the designs in increasing order of their lower bound (:func:`_ridged_values`)
+    get the exact value (:meth:`Criterion.value`, identifiability test included) until the bound
+    reaches the best value found. Returns (value, index), or (best, -1) when none is below."""
+    lower = _ridged_values(criterion, Ms)
+    if not np.isfinite(best):  # none found yet: skip the unidentified at once
+        lower[~batched_identified(Ms)[0]] = np.inf
+    found = -1
+    for j in np.argsort(lower, kind="stable"):
+        if not lower[j] < best:
+            break
+        v = criterion.value(Ms[j])
+        if _better(v, best):
+            best, found = v, int(j)
+    return best, found
+
+
 def exhaustive_searches(rows: np.ndarray, criteria, m: int) -> list[ExactResult]:
     """:func:`exhaustive_search` for each of ``criteria`` in one enumeration (the batched
     information matrices, and their eigenvalues where needed, are shared).
@@ -284,21 +302,11 @@ def exhaustive_searches(rows: np.ndarray, criteria, m: int) -> list[ExactResult]
         indicator = np.zeros((len(chunk), N))
         np.put_along_axis(indicator, chunk, 1.0, axis=1)
         Ms = (indicator @ flat).reshape(-1, p, p)  # one GEMM for the whole chunk
-        identified = None
         for k, criterion in enumerate(criteria):
-            if not fast[k]:
-                continue
-            lower = _ridged_values(criterion, Ms)
-            if not np.isfinite(best_value[k]):  # none found yet: skip the unidentified at once
-                if identified is None:
-                    identified = batched_identified(Ms)[0]
-                lower[~identified] = np.inf
-            for j in np.argsort(lower, kind="stable"):
-                if not lower[j] < best_value[k]:
-                    break
-                v = criterion.value(Ms[j])
-                if _better(v, best_value[k]):
-                    best_value[k], best_design[k] = v, tuple(int(x) for x in chunk[j])
+            if fast[k]:
+                best_value[k], j = _certified_best(criterion, Ms, best_value[k])
+                if j >= 0:
+                    best_design[k] = tuple(int(x) for x in chunk[j])
         if slow:
             ok, w = batched_identified(Ms)
             if not np.any(ok):
@@ -347,10 +355,18 @@ def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=N
         M = info[list(chosen)].sum(axis=0) if chosen else np.zeros((p, p))
         if subset_count(len(free), k) <= SUBTREE_ENUMERATION:
             subsets = _combinations(free, k)
-            vals = _batch_values(criterion, info, M, subsets)
-            c = int(np.argmin(vals))
-            if _better(float(vals[c]), best_value):
-                best_value = float(vals[c])
+            if _monotone(criterion):  # certified lower bounds, exact values where they help
+                indicator = np.zeros((len(subsets), N))
+                np.put_along_axis(indicator, subsets, 1.0, axis=1)
+                Ms = M[None] + (indicator @ info.reshape(N, p * p)).reshape(-1, p, p)
+                value, c = _certified_best(criterion, Ms, best_value)
+            else:
+                vals = _batch_values(criterion, info, M, subsets)
+                c = int(np.argmin(vals))
+                value, c = (float(vals[c]), c) if _better(float(vals[c]), best_value) else (
+                    best_value, -1)
+            if c >= 0:
+                best_value = value
                 best_design = tuple(sorted(chosen + tuple(int(x) for x in subsets[c])))
             continue
         if nodes >= max_nodes or time.perf_counter() - t0 > time_limit:
