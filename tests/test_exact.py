@@ -225,7 +225,8 @@ def test_battery_6_axis_exchange_finds_the_exhaustive_optimum():
 
 def test_budget_counts_the_exact_search(setup):
     """The planner's time estimate includes the enumeration of a small pool (per subset, growing
-    as p^3) and the branch and bound's limit where that runs; nothing when exact is off."""
+    as p^3) and the branch and bound's node and completion limits where that runs; nothing when
+    exact is off."""
     from robocal.planning.budget import estimate
 
     robot, model, problem = setup
@@ -239,6 +240,22 @@ def test_budget_counts_the_exact_search(setup):
     assert estimate(problem, off, candidates=cand).stage_seconds["exact"] == 0.0
     big, _ = pool_rows(setup, 60, 3)  # C(60, 8) subsets: branch and bound for test-pose
     bb = robocal.PlannerOptions(8, refine=False)
-    assert estimate(problem, bb, candidates=big).stage_seconds["exact"] == exact.BRANCH_TIME_LIMIT
+    scale = (p / 33) ** 3
+    assert estimate(problem, bb, candidates=big).stage_seconds["exact"] == pytest.approx(
+        exact.BRANCH_MAX_SUBSETS * (fixed + cubic * scale)
+        + exact.BRANCH_MAX_NODES * exact.BRANCH_SECONDS_PER_NODE * scale)
     cond = robocal.PlannerOptions(8, criterion="condition", refine=False)
     assert estimate(problem, cond, candidates=big).stage_seconds["exact"] == 0.0
+
+
+def test_branch_and_bound_stops_at_its_counts_not_the_clock(setup):
+    """The same inputs give the same (unproven) design whatever the machine's speed: the search
+    stops after a number of completions, and reports that it did not finish."""
+    _, rows = pool_rows(setup, 18, 5)
+    crit = get_criterion("D")
+    a = exact.branch_and_bound(rows, crit, 4, max_subsets=200)
+    b = exact.branch_and_bound(rows, crit, 4, max_subsets=200)
+    assert not a.proven and a.design == b.design and a.value == b.value
+    assert "not proven" in a.note
+    full = exact.branch_and_bound(rows, crit, 4)
+    assert full.proven and full.value <= a.value

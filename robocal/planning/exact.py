@@ -24,7 +24,9 @@ inf for designs that do not identify every parameter: reciprocal condition numbe
   A few Frank-Wolfe steps from uniform weights tighten it; nodes whose bound reaches the best
   design found are pruned. The condition number is not convex in w: it has no bound and is
   proven only by exhaustive enumeration. Branch and bound stops after ``BRANCH_MAX_NODES``
-  nodes or ``BRANCH_TIME_LIMIT`` s; the design is then not proven (``ExactResult.proven`` False).
+  bounded nodes or ``BRANCH_MAX_SUBSETS`` enumerated completions (counts, not seconds: the same
+  inputs give the same design on any machine); the design is then not proven
+  (``ExactResult.proven`` False).
 
 Which criteria get proofs: every one by exhaustive enumeration; test-pose, test-pose-mean, A,
 D, O1 and E also by branch and bound (:data:`BOUNDED_CRITERIA`).
@@ -55,8 +57,11 @@ time limit on pools where its relaxation bound is too weak to prune (m close to 
 BRANCH_MAX_NODES = 5_000
 """Branch and bound gives up (unproven) after this many bounded nodes..."""
 
-BRANCH_TIME_LIMIT = 10.0
-"""...or after this many seconds."""
+BRANCH_MAX_SUBSETS = 50_000
+"""...or after enumerating this many completions in its subtrees."""
+
+BRANCH_SECONDS_PER_NODE = 3e-3
+"""Time of one node bound at p = 33, s (a few Frank-Wolfe steps; 2 cores under load)."""
 
 BRANCH_MAX_POOL = 64
 """Branch and bound is tried on pools of at most this many candidates."""
@@ -324,13 +329,17 @@ def exhaustive_searches(rows: np.ndarray, criteria, m: int) -> list[ExactResult]
 
 def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=None,
                      max_nodes: int = BRANCH_MAX_NODES, order=None,
-                     time_limit: float = BRANCH_TIME_LIMIT) -> ExactResult:
+                     max_subsets: int = BRANCH_MAX_SUBSETS,
+                     time_limit: float | None = None) -> ExactResult:
     """The best m-subset by depth-first branch and bound with the node bound of
     :func:`node_bound` (``has_bound(criterion)`` must hold); subtrees of at most
     ``SUBTREE_ENUMERATION`` completions are enumerated in one batch.
 
     Args:
         incumbent: a design to beat (e.g. the exchange's), m candidate indices.
+        max_nodes, max_subsets: stop (unproven) after this many node bounds or enumerated
+            completions. time_limit: seconds, for scripts only (None: the planner's searches
+            give the same design on any machine).
         order: the order candidates are branched on (default: pool order); good candidates
             first find good designs early.
     """
@@ -340,7 +349,7 @@ def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=N
     best_design = tuple(sorted(int(c) for c in incumbent)) if incumbent is not None else None
     best_value = (criterion.value(_information(rows, best_design)) if best_design is not None
                   else np.inf)
-    nodes, complete, t0 = 0, True, time.perf_counter()
+    nodes, leaves, complete, t0 = 0, 0, True, time.perf_counter()
 
     def tol(v):
         return v - PRUNE_RTOL * abs(v) if np.isfinite(v) else np.inf
@@ -354,7 +363,11 @@ def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=N
             continue
         M = info[list(chosen)].sum(axis=0) if chosen else np.zeros((p, p))
         if subset_count(len(free), k) <= SUBTREE_ENUMERATION:
+            if leaves >= max_subsets:
+                complete = False
+                break
             subsets = _combinations(free, k)
+            leaves += len(subsets)
             if _monotone(criterion):  # certified lower bounds, exact values where they help
                 indicator = np.zeros((len(subsets), N))
                 np.put_along_axis(indicator, subsets, 1.0, axis=1)
@@ -369,7 +382,8 @@ def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=N
                 best_value = value
                 best_design = tuple(sorted(chosen + tuple(int(x) for x in subsets[c])))
             continue
-        if nodes >= max_nodes or time.perf_counter() - t0 > time_limit:
+        if nodes >= max_nodes or leaves >= max_subsets or (
+                time_limit is not None and time.perf_counter() - t0 > time_limit):
             complete = False
             break
         nodes += 1
@@ -460,7 +474,10 @@ def exact_seconds(pool_size: int, m: int, parameters: int, criterion: Criterion)
         fixed, cubic = ENUMERATION_SECONDS_PER_SUBSET
         return count * (fixed + cubic * (parameters / 33) ** 3)
     if has_bound(criterion) and pool_size <= BRANCH_MAX_POOL:
-        return BRANCH_TIME_LIMIT
+        fixed, cubic = ENUMERATION_SECONDS_PER_SUBSET
+        scale = (parameters / 33) ** 3
+        return (BRANCH_MAX_SUBSETS * (fixed + cubic * scale)
+                + BRANCH_MAX_NODES * BRANCH_SECONDS_PER_NODE * scale)
     return 0.0
 
 
@@ -482,7 +499,7 @@ def prove_on_pool(rows: np.ndarray, criterion: Criterion, m: int, best, bound=No
     return best, result
 
 
-__all__ = ["BOUNDED_CRITERIA", "BRANCH_MAX_NODES", "EXHAUSTIVE_MAX_SUBSETS", "ExactResult",
-           "branch_and_bound", "exact_search", "exact_seconds", "exhaustive_search",
+__all__ = ["BOUNDED_CRITERIA", "BRANCH_MAX_NODES", "BRANCH_MAX_SUBSETS", "EXHAUSTIVE_MAX_SUBSETS",
+           "ExactResult", "branch_and_bound", "exact_search", "exact_seconds", "exhaustive_search",
            "exhaustive_searches", "has_bound", "node_bound", "prove_on_pool", "small_pool_starts",
            "start_random_first", "subset_count"]
