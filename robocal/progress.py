@@ -1,27 +1,162 @@
-"""Progress of a planning run on the terminal: one tqdm bar per stage, on stderr, TTY only.
+"""Progress of a planning run: what the planner reports, and one tqdm bar per stage on stderr.
 
-The planner reports ``progress(stage, done, total)`` at stage boundaries and per exchange start
-(:func:`robocal.plan_experiments`); a stage between two reports (building the pool, the bound's
-iterations, a long exchange start, the refinement) still shows that it is alive: a heartbeat
-thread refreshes the running stage's bar every half second with the seconds spent and the
-estimate of :mod:`robocal.planning.budget` (``12 s of ~40 s est.``), and tqdm's own rate (starts
-per second, or seconds per start) once counts arrive. Nothing is drawn when stderr is not a
+What a ``progress`` callable of :func:`robocal.plan_experiments` receives:
+
+* ``progress(stage, done, total)`` at the stage boundaries, as before this module counted work
+  inside the stages: ``("bound", 0, 1)`` and ``("bound", 1, 1)`` around the relaxation bound,
+  ``("exchange", k, K)`` after each of the K exchange starts, ``("refine", 0, 1)`` and
+  ``("refine", 1, 1)`` around the refinement. A callable of three arguments gets only these.
+* A callable that takes a fourth argument (``def progress(stage, done, total, work=None)``, or
+  ``*args``) gets every report with it: None at the stage boundaries above and when a stage
+  begins (``("exchange", 0, K, None)``, ``("exact", 0, 1, None)``), and a :class:`Work` inside a
+  stage (``done`` and ``total`` are then the stage's last boundary values, e.g. the starts
+  finished), at most every :data:`MIN_INTERVAL` seconds:
+
+  ========== ============================================================================
+  stage      ``work``
+  ========== ============================================================================
+  pool       configuration: feasible configurations found of those wanted, after each block
+             of the Sobol draw is checked against the constraints (collision checks are the
+             pool's slow part; a pool without constraints is built in one step)
+  bound      iteration: iterations run of the cap ``bound_iterations`` (``upper``: the bound
+             usually stops sooner, at its tolerance)
+  exchange   position: position j of m in sweep s (``within="sweep s"``) of the running start
+             (``done`` + 1 of ``total``); the number of sweeps is not known before they run
+             (at most ``max_sweeps``; a start with a surrogate counts its sweeps anew)
+  refine     iteration: SLSQP iterations of the cap (``upper``); on large designs refined one
+             experiment at a time, experiment i of m per pass (``upper``: 2 passes at most)
+  ========== ============================================================================
+
+The counts come from the loops themselves through :func:`tick`, which does nothing unless the
+planner installed a :class:`Reporter` (:func:`reporting`); it reads a clock and returns on most
+calls, and changes no arithmetic.
+
+:class:`StageProgress` draws them on a terminal: the bar of the running stage shows the count
+(``iteration 140 of <= 3000``, ``start 1 of 2, sweep 3, position 12/30``), the seconds spent and
+the estimate of :mod:`robocal.planning.budget` (``3 s of ~5 s est.``); a heartbeat thread
+refreshes it every half second between reports. Nothing is drawn when stderr is not a
 terminal, so logs and pipes stay clean.
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import inspect
 import shutil
 import sys
 import threading
 import time
+from dataclasses import dataclass
 
 STAGES = ("pool", "bound", "exchange", "refine")
 UNITS = {"pool": "pool", "bound": "bound", "exchange": "start", "refine": "step"}
+MIN_INTERVAL = 0.1
+"""Seconds between two in-stage reports at least (at most 10 a second)."""
+
+
+@dataclass(frozen=True)
+class Work:
+    """Work done inside a stage.
+
+    Attributes:
+        unit: what is counted ("configuration", "iteration", "position", "experiment").
+        done: units done.
+        total: units in all, or None if not known.
+        upper: ``total`` is a cap the work may stop short of (iterations of an optimiser).
+        within: the enclosing loops, for people ("start 1 of 2, sweep 3"), or "".
+    """
+
+    unit: str
+    done: int
+    total: int | None = None
+    upper: bool = False
+    within: str = ""
+
+    def describe(self) -> str:
+        """``"start 1 of 2, sweep 3, position 12/30"``, ``"iteration 140 of <= 3000"``."""
+        if self.total is None:
+            count = f"{self.unit} {self.done}"
+        elif self.upper:
+            count = f"{self.unit} {self.done} of <= {self.total}"
+        else:
+            count = f"{self.unit} {self.done}/{self.total}"
+        return f"{self.within}, {count}" if self.within else count
+
+
+def _takes_work(progress) -> bool:
+    """Whether ``progress`` accepts a fourth positional argument."""
+    try:
+        inspect.signature(progress).bind("stage", 0, 1, None)
+    except (TypeError, ValueError):
+        return False
+    return True
+
+
+class Reporter:
+    """The planner's side of a ``progress`` callable: stage boundaries always, :class:`Work`
+    to a callable that takes it at most every :data:`MIN_INTERVAL` seconds.
+
+    Args:
+        progress: the caller's ``progress(stage, done, total[, work])``, or None.
+    """
+
+    def __init__(self, progress=None):
+        self.progress = progress
+        self.takes_work = progress is not None and _takes_work(progress)
+        self.stage: tuple[str, int, int] = ("pool", 0, 1)
+        self._last = -float("inf")
+
+    def __call__(self, stage: str, done: int, total: int) -> None:
+        """A stage boundary (every callable gets it)."""
+        self.stage = (stage, done, total)
+        if self.takes_work:
+            self.progress(stage, done, total, None)
+        elif self.progress is not None:
+            self.progress(stage, done, total)
+
+    def begin(self, stage: str, done: int, total: int) -> None:
+        """A stage begins (only a callable that takes work hears of it)."""
+        self.stage = (stage, done, total)
+        if self.takes_work:
+            self.progress(stage, done, total, None)
+
+    def tick(self, unit: str, done: int, total: int | None = None, upper: bool = False,
+             within: str = "") -> None:
+        """Work inside the running stage; dropped if the last one was under MIN_INTERVAL ago."""
+        if not self.takes_work:
+            return
+        now = time.monotonic()
+        if now - self._last < MIN_INTERVAL:
+            return
+        self._last = now
+        self.progress(*self.stage, Work(unit, int(done), total, upper, within))
+
+
+_REPORTER: contextvars.ContextVar[Reporter | None] = contextvars.ContextVar(
+    "robocal_progress_reporter", default=None)
+
+
+@contextlib.contextmanager
+def reporting(reporter: Reporter):
+    """Install ``reporter`` for the :func:`tick` calls of this thread's loops inside the block."""
+    token = _REPORTER.set(reporter)
+    try:
+        yield reporter
+    finally:
+        _REPORTER.reset(token)
+
+
+def tick(unit: str, done: int, total: int | None = None, upper: bool = False,
+         within: str = "") -> None:
+    """Report work inside the running stage (:meth:`Reporter.tick`); nothing without one."""
+    reporter = _REPORTER.get()
+    if reporter is not None:
+        reporter.tick(unit, done, total, upper, within)
 
 
 class StageProgress:
-    """A ``progress(stage, done, total)`` callable for :func:`robocal.plan_experiments`.
+    """A ``progress(stage, done, total, work=None)`` callable drawing one bar per stage.
 
     Args:
         stage_seconds: estimated seconds per stage (:class:`~robocal.planning.budget.Budget`).
@@ -35,6 +170,7 @@ class StageProgress:
         self.enabled = bool(enabled) and isatty()
         self.estimates = dict(stage_seconds or {})
         self.bars: dict = {}
+        self.work: dict[str, Work] = {}
         self.active: tuple[str, float] | None = None
         self._lock = threading.Lock()
         self._stop = threading.Event()
@@ -54,7 +190,7 @@ class StageProgress:
         self.active = (stage, time.monotonic())
         return bar
 
-    def __call__(self, stage: str, done: int, total: int) -> None:
+    def __call__(self, stage: str, done: int, total: int, work: Work | None = None) -> None:
         if not self.enabled:
             return
         with self._lock:
@@ -65,17 +201,30 @@ class StageProgress:
             bar = self.bars.get(stage) or self._start(stage, total)
             if not self.active or self.active[0] != stage:
                 self.active = (stage, time.monotonic())
-            bar.n = done
+            if work is not None:
+                self.work[stage] = work
+            elif done >= total:
+                self.work.pop(stage, None)
+            if work is not None and work.total and stage != "exchange":
+                bar.total, bar.n, bar.unit = work.total, work.done, work.unit  # the real fraction
+            else:
+                bar.total, bar.n, bar.unit = total, done, UNITS.get(stage, "it")
             self._postfix(bar, stage)
             bar.refresh()
-            if done >= total:  # finished: no more heartbeat for it
+            if done >= total and work is None:  # finished: no more heartbeat for it
                 self.active = None
 
     def _postfix(self, bar, stage: str) -> None:
         spent = time.monotonic() - self.active[1] if self.active else 0.0
         est = self.estimates.get(stage)
-        bar.set_postfix_str(f"{spent:.0f} s" + (f" of ~{est:.0f} s est." if est and est >= 1
-                                                 else ""), refresh=False)
+        work = self.work.get(stage)
+        text = f"{spent:.0f} s" + (f" of ~{est:.0f} s est." if est and est >= 1 else "")
+        if work is not None:
+            where = work.describe()
+            if stage == "exchange" and bar.total:  # the bar counts starts; say which one runs
+                where = f"start {min(int(bar.n) + 1, bar.total)} of {bar.total}, {where}"
+            text = f"{where}; {text}"
+        bar.set_postfix_str(text, refresh=False)
 
     def _beat(self) -> None:
         while not self._stop.wait(0.5):
@@ -96,4 +245,4 @@ class StageProgress:
             self.bars.clear()
 
 
-__all__ = ["STAGES", "StageProgress"]
+__all__ = ["MIN_INTERVAL", "STAGES", "Reporter", "StageProgress", "Work", "reporting", "tick"]

@@ -33,6 +33,7 @@ import numpy as np
 import scipy.linalg
 
 from ..criteria.test_pose import test_pose_eta
+from ..progress import tick
 from .parallel import map_blocks
 
 
@@ -240,6 +241,8 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
 
     Between support reductions the iterations work on the active set only, whose rows are
     gathered once per reduction (a zero weight stays zero under the multiplicative update).
+    Each iteration is reported to the planner's progress (:func:`robocal.progress.tick`,
+    rate-limited) against the cap ``iterations``.
     """
     N, r, p = rows.shape
     s, r0 = test_rows.shape[:2]
@@ -256,6 +259,7 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
     wa = w.copy()  # their weights (every other weight is 0)
     fa = rows[active].reshape(-1, p)  # a copy (BLAS results can depend on alignment)
     for it in range(1, iterations + 1):
+        tick("iteration", it, iterations, upper=True)
         full = it % PRUNE_EVERY == 1 or len(active) == N
         if it % PRUNE_EVERY == 0:
             # support reduction: weights the multiplicative update has driven to nothing are set

@@ -25,6 +25,7 @@ from ..errors import InvalidInput
 from ..loads import FreeForce, Load, sphere_directions
 from ..models import IdentificationModel
 from ..models.kinematics import chain_kinematics
+from ..progress import tick
 from ..robot import Robot
 from .visibility import AnyTargetSeen, mask_rows, seen_candidates, stations_seen
 
@@ -158,6 +159,7 @@ def _first_feasible(robot: Robot, qs: np.ndarray, constraints: tuple[Constraint,
                 idx = idx[c.feasible(robot, qs[idx])]
         found.append(idx)
         total += idx.size
+        tick("configuration", min(total, count), count)
         if total >= count:
             break
     return np.concatenate(found)[:count] if found else np.zeros(0, dtype=int)

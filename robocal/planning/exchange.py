@@ -15,6 +15,7 @@ import scipy.linalg
 
 from ..criteria.base import CHUNK, Criterion
 from ..criteria.d_optimality import DOptimality
+from ..progress import tick
 from . import screening
 from .parallel import map_blocks
 
@@ -125,6 +126,8 @@ def exchange(rows: np.ndarray, criterion: Criterion, start, max_sweeps: int = 50
     (:mod:`robocal.planning.screening`: same design, few candidates evaluated); ``screen=False``
     evaluates every candidate at every position (the reference it is benchmarked against).
     ``workers``: threads over candidate blocks, screened or not (same design for any number).
+    Each position visited is reported to the planner's progress (:func:`robocal.progress.tick`,
+    rate-limited): position j of m in sweep s.
     """
     design = [int(c) for c in start]
     M = information(rows, design)
@@ -164,6 +167,7 @@ def exchange(rows: np.ndarray, criterion: Criterion, start, max_sweeps: int = 50
                 improved = True
                 if scr is not None and np.isfinite(value):
                     scr.refresh(M)
+            tick("position", pos + 1, len(design), within=f"sweep {sweeps}")
             if should_stop():
                 break
     return ExchangeResult(tuple(design), float(value), sweeps, evaluations)

@@ -34,6 +34,7 @@ from ..criteria import Criterion
 from ..errors import InvalidInput, UnidentifiableParameters
 from ..evaluation import Evaluation, evaluate
 from ..models import IdentificationModel
+from ..progress import Reporter, reporting
 from .bound import RelaxationBound
 from .budget import check_budget
 from .candidates import CandidatePool, build_pool
@@ -154,7 +155,11 @@ def plan_experiments(problem: Problem, options: PlannerOptions, executor: Execut
         problem: model, noise, test poses and constraints.
         options: number of experiments, criterion, search effort, seed.
         executor: optional ``concurrent.futures`` executor for the exchange starts.
-        progress: optional callable ``progress(stage: str, done: int, total: int)``.
+        progress: optional callable ``progress(stage: str, done: int, total: int)``, called at
+            the stage boundaries; one that takes a fourth argument also gets the work done
+            inside the stages (:class:`robocal.progress.Work`: the bound's and the
+            refinement's iterations, the exchange's sweeps and positions; the tuples are
+            listed in :mod:`robocal.progress`).
         candidates: the user's configurations (N, n), rad or m, to choose the experiments from
             instead of a Sobol draw (e.g. taught poses); each must be within the joint limits
             and keep every constraint. Force directions are still drawn per configuration.
@@ -175,17 +180,18 @@ def plan_experiments(problem: Problem, options: PlannerOptions, executor: Execut
     """
     from threadpoolctl import threadpool_limits
 
-    if blas_threads is None:
-        return _plan(problem, options, executor, progress, candidates, workers)
-    with threadpool_limits(limits=blas_threads, user_api="blas"):
-        return _plan(problem, options, executor, progress, candidates, workers)
+    report = Reporter(progress)
+    with reporting(report):  # the loops' counts (robocal.progress.tick) go to ``progress``
+        if blas_threads is None:
+            return _plan(problem, options, executor, report, candidates, workers)
+        with threadpool_limits(limits=blas_threads, user_api="blas"):
+            return _plan(problem, options, executor, report, candidates, workers)
 
 
-def _plan(problem: Problem, options: PlannerOptions, executor, progress, candidates,
+def _plan(problem: Problem, options: PlannerOptions, executor, report: Reporter, candidates,
           workers: int = 1) -> Plan:
     t0 = time.perf_counter()
     stages: dict[str, float] = {}
-    report = progress or (lambda *a: None)
     model, m = problem.model, options.experiments
     _check_rows_enough(model, m)
     check_budget(problem, options, candidates)  # memory and time, before any work (budget.py)
@@ -224,6 +230,7 @@ def _plan(problem: Problem, options: PlannerOptions, executor, progress, candida
     results: list[ExchangeResult] = []
     if not interrupted:
         try:
+            report.begin("exchange", 0, len(seeds))
             if executor is None:
                 for k, (seed, sd) in enumerate(zip(seeds, seed_designs)):
                     results.append(_start_task(pool.rows, criteria, m, seed, sd,
@@ -248,6 +255,7 @@ def _plan(problem: Problem, options: PlannerOptions, executor, progress, candida
     exact = None
     if options.exact and not interrupted:  # small pools: the proven optimum
         t = time.perf_counter()
+        report.begin("exact", 0, 1)
         best, exact = prove_on_pool(pool.rows, criterion, m, best, bound)
         stages["exact"] = time.perf_counter() - t
     q = pool.q[list(best.design)]

@@ -26,6 +26,7 @@ import scipy.optimize
 from ..criteria import whiten
 from ..criteria.base import Criterion, Epigraph
 from ..models import IdentificationModel
+from ..progress import tick
 from . import refine_blocks
 
 FD_STEP = 1e-6  # rad or m
@@ -41,6 +42,18 @@ class RefineResult:
     start_value: float
     iterations: int
     accepted: bool
+
+
+class _IterationCount:
+    """An SLSQP callback that reports each iteration to the planner's progress
+    (:func:`robocal.progress.tick`) against the cap ``maxiter``; it changes no iterate."""
+
+    def __init__(self, maxiter: int):
+        self.maxiter, self.done = int(maxiter), 0
+
+    def __call__(self, xk) -> None:
+        self.done += 1
+        tick("iteration", self.done, self.maxiter, upper=True)
 
 
 class _Design:
@@ -220,10 +233,12 @@ def refine(model: IdentificationModel, criterion: Criterion, q0, wrench0, row_si
                                              _minimise_epigraph, constraint_ok)
         res = scipy.optimize.OptimizeResult(x=x, nit=nit)
     elif (epigraph := criterion.epigraph(d.rows(*d.split(x0)))) is None:
-        res = _minimise_smooth(d, criterion, x0, bounds, cons, max_iterations)
+        res = _minimise_smooth(d, criterion, x0, bounds, cons, max_iterations,
+                               _IterationCount(max_iterations))
         x = res.x
     else:
-        res = _minimise_epigraph(d, epigraph, x0, bounds, cons, max_iterations)
+        res = _minimise_epigraph(d, epigraph, x0, bounds, cons, max_iterations,
+                                 _IterationCount(max_iterations))
         x = res.x[len(epigraph.start) :]
     # project back onto the feasible set exactly, then judge by the exact value
     X = x.reshape(m, d.nv).copy()
@@ -256,7 +271,8 @@ def refine(model: IdentificationModel, criterion: Criterion, q0, wrench0, row_si
     return RefineResult(q, w, float(value), float(start), int(res.nit), accepted)
 
 
-def _minimise_smooth(d: _Design, criterion: Criterion, x0, bounds, cons, max_iterations: int):
+def _minimise_smooth(d: _Design, criterion: Criterion, x0, bounds, cons, max_iterations: int,
+                     callback=None):
     def fun(x):
         B, dB = d.rows_and_derivatives(x)
         val, gB = criterion.value_and_gradient(B)
@@ -266,11 +282,12 @@ def _minimise_smooth(d: _Design, criterion: Criterion, x0, bounds, cons, max_ite
 
     constraints = [{"type": "ineq", "fun": c, "jac": cj} for c, cj in cons]
     return scipy.optimize.minimize(fun, x0, jac=True, method="SLSQP", bounds=bounds,
-                                   constraints=constraints,
+                                   constraints=constraints, callback=callback,
                                    options={"maxiter": max_iterations, "ftol": 1e-12})
 
 
-def _minimise_epigraph(d: _Design, epi: Epigraph, x0, bounds, cons, max_iterations: int):
+def _minimise_epigraph(d: _Design, epi: Epigraph, x0, bounds, cons, max_iterations: int,
+                       callback=None):
     """Over z = [t, x]: minimise epi.objective(t) subject to coupling @ t + h(x) >= 0, then the
     ball and the problem's constraints (in that order)."""
     k = len(epi.start)
@@ -299,4 +316,5 @@ def _minimise_epigraph(d: _Design, epi: Epigraph, x0, bounds, cons, max_iteratio
     z0 = np.concatenate([epi.start, x0])
     return scipy.optimize.minimize(fun, z0, jac=True, method="SLSQP",
                                    bounds=list(epi.bounds) + bounds, constraints=constraints,
+                                   callback=callback,
                                    options={"maxiter": max_iterations, "ftol": epi.ftol})

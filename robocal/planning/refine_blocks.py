@@ -19,6 +19,8 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from ..progress import tick
+
 JOINT_VARIABLES = 400
 """Designs with more variables (m nv) than this are refined block by block."""
 
@@ -90,6 +92,8 @@ def refine_blocks(d, criterion, x0, lo, hi, cons_single, exact, minimise_epigrap
 
     ``d``: the full design's evaluator; ``cons_single``: the SLSQP constraint blocks of one
     experiment; ``exact(x)``: the exact criterion value of a full x; ``constraint_ok(q_i)``.
+    Each experiment is reported to the planner's progress (:func:`robocal.progress.tick`)
+    against the ``PASSES`` m experiments of every pass (a cap: a pass that gains little ends it).
     """
     from .refine import _Design
 
@@ -102,9 +106,11 @@ def refine_blocks(d, criterion, x0, lo, hi, cons_single, exact, minimise_epigrap
     value = exact(X.ravel())
     bounds = list(zip(lo, hi))
     iterations = 0
-    for _ in range(PASSES):
+    for npass in range(PASSES):
         start = value
         for i in range(m):
+            tick("experiment", npass * m + i + 1, PASSES * m, upper=True,
+                 within=f"pass {npass + 1}")
             M_o = M - B[i].T @ B[i]
             pseudo = _pseudo(M_o, r)
             if pseudo is None:
