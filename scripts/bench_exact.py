@@ -12,7 +12,14 @@ For each case it reports whether the exchange alone (``exact=False``) and the wh
 (``exact=True``: enumeration or branch and bound on small pools) reach the reference, the gap of
 a miss and whether the planner proved its design. Usage::
 
-    python scripts/bench_exact.py --trials 12 --seed 2024
+    python scripts/bench_exact.py --trials 10 --seed 2 --reference-max 40000 --no-planner
+
+Measured (2 cores shared with other jobs, load 4-6; 70 cases of 16-23 candidates, the command
+above): the exchange alone found the optimum in 62 of 70 cases from 24 starts (before issue 14;
+misses: test-pose-mean 4, E 2, condition 2; mean gap 10 %, worst 30 %) and in 68 of 70 from the
+budgeted 48 starts (misses: test-pose-mean 21 %, condition 0.07 %; 96 starts: the same 68) at
+1.7x the exchange time. The planner itself enumerates all of these pools (C(N, m) <= 50 000),
+so its plans are the proven optimum.
 """
 
 from __future__ import annotations
@@ -178,10 +185,8 @@ def main(argv=None) -> int:
     for name in CRITERIA:
         row = hits[name]
         tot = [a + b for a, b in zip(tot, row)]
-        print(f"{name:15s} {_rate(row[0], row[3]):>9s} {_rate(row[1], row[3]):>9s} "
-              f"{_rate(row[2], row[3]):>8s} {row[3]:6d}")
-    print(f"{'all':15s} {_rate(tot[0], tot[3]):>9s} {_rate(tot[1], tot[3]):>9s} "
-          f"{_rate(tot[2], tot[3]):>8s} {tot[3]:6d}")
+        print(_table_row(name, row, args.no_planner))
+    print(_table_row("all", tot, args.no_planner))
     if gaps:
         print(f"misses of the exchange: mean gap {np.mean(gaps):.2%}, worst {np.max(gaps):.2%}")
     print(f"time: reference {t_ref:.1f} s, exchange-only plans {t_ex:.1f} s, "
@@ -196,6 +201,11 @@ def _gap(criterion, found: float, best: float, parameters: int) -> float:
     if isinstance(criterion, DOptimality):
         return math.expm1((found - best) / parameters)
     return (found - best) / abs(best)
+
+
+def _table_row(name: str, row, no_planner: bool) -> str:
+    planner = ("-", "-") if no_planner else (_rate(row[1], row[3]), _rate(row[2], row[3]))
+    return f"{name:15s} {_rate(row[0], row[3]):>9s} {planner[0]:>9s} {planner[1]:>8s} {row[3]:6d}"
 
 
 def _rate(a: int, n: int) -> str:
