@@ -32,8 +32,9 @@ planner installed a :class:`Reporter` (:func:`reporting`); it reads a clock and 
 calls, and changes no arithmetic.
 
 :class:`StageProgress` draws them on a terminal: the bar of the running stage shows the count
-(``iteration 140 of <= 3000``, ``start 1 of 2, sweep 3, position 12/30``), the seconds spent and
-the estimate of :mod:`robocal.planning.budget` (``3 s of ~5 s est.``); a heartbeat thread
+and its fraction where the total is known (``140/3000 iterations, at most``: a cap; the exchange's
+``2/4 starts, start 3: sweep 2, position 12/30``), the seconds spent and the estimate of
+:mod:`robocal.planning.budget` (``3 s of ~5 s est.``); a heartbeat thread
 refreshes it every half second between reports. Nothing is drawn when stderr is not a
 terminal, so logs and pipes stay clean.
 """
@@ -50,7 +51,9 @@ import time
 from dataclasses import dataclass
 
 STAGES = ("pool", "bound", "exchange", "refine")
-UNITS = {"pool": "pool", "bound": "bound", "exchange": "start", "refine": "step"}
+UNITS = {"pool": "pool", "bound": "bound", "exchange": "starts", "refine": "step"}
+BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} {unit}{postfix}"
+"""A stage's bar: the count and its unit, then what it is and the seconds (no rate)."""
 MIN_INTERVAL = 0.1
 """Seconds between two in-stage reports at least (at most 10 a second)."""
 
@@ -155,6 +158,18 @@ def tick(unit: str, done: int, total: int | None = None, upper: bool = False,
         reporter.tick(unit, done, total, upper, within)
 
 
+def _where(stage: str, bar, work: Work | None) -> str:
+    """What the bar's count does not say: the running start of the exchange and its sweep and
+    position, that an iteration count is a cap, or a count whose total is not known."""
+    if work is None:
+        return ""
+    if stage == "exchange":  # the bar counts starts
+        return f"start {min(int(bar.n) + 1, int(bar.total or 1))}: {work.describe()}; "
+    if work.total is None:
+        return f"{work.describe()}; "
+    return (f"{work.within}, " if work.within else "") + ("at most; " if work.upper else "")
+
+
 class StageProgress:
     """A ``progress(stage, done, total, work=None)`` callable drawing one bar per stage.
 
@@ -185,7 +200,8 @@ class StageProgress:
 
         size = shutil.get_terminal_size()  # 0 x 0 on a pseudo-terminal without a size
         bar = tqdm(total=total, desc=f"{stage:>9}", unit=UNITS.get(stage, "it"), leave=False,
-                   file=self.stream, ncols=size.columns or 100, nrows=size.lines or 24)
+                   file=self.stream, ncols=size.columns or 100, nrows=size.lines or 24,
+                   bar_format=BAR_FORMAT)
         self.bars[stage] = bar
         self.active = (stage, time.monotonic())
         return bar
@@ -206,7 +222,7 @@ class StageProgress:
             elif done >= total:
                 self.work.pop(stage, None)
             if work is not None and work.total and stage != "exchange":
-                bar.total, bar.n, bar.unit = work.total, work.done, work.unit  # the real fraction
+                bar.total, bar.n, bar.unit = work.total, work.done, f"{work.unit}s"  # real fraction
             else:
                 bar.total, bar.n, bar.unit = total, done, UNITS.get(stage, "it")
             self._postfix(bar, stage)
@@ -219,12 +235,7 @@ class StageProgress:
         est = self.estimates.get(stage)
         work = self.work.get(stage)
         text = f"{spent:.0f} s" + (f" of ~{est:.0f} s est." if est and est >= 1 else "")
-        if work is not None:
-            where = work.describe()
-            if stage == "exchange" and bar.total:  # the bar counts starts; say which one runs
-                where = f"start {min(int(bar.n) + 1, bar.total)} of {bar.total}, {where}"
-            text = f"{where}; {text}"
-        bar.set_postfix_str(text, refresh=False)
+        bar.set_postfix_str(_where(stage, bar, work) + text, refresh=False)
 
     def _beat(self) -> None:
         while not self._stop.wait(0.5):
