@@ -51,8 +51,9 @@ from ..criteria.test_pose_mean import TestPoseMean
 
 EXHAUSTIVE_MAX_SUBSETS = 50_000
 """Pools with at most this many m-subsets are enumerated: 2-6 s for a 6-axis arm with 3
-reflectors (p = 33, 43 758 subsets, 2 cores under load), less than the branch and bound's
-time limit on pools where its relaxation bound is too weak to prune (m close to N / 2)."""
+reflectors (p = 33, 43 758 subsets, 2 cores under load). The branch and bound is no faster on
+such pools: with m near the identifiability minimum the relaxation is far below every design
+(D: log det 17 apart at a 7-of-18 node) and prunes little."""
 
 BRANCH_MAX_NODES = 5_000
 """Branch and bound gives up (unproven) after this many bounded nodes..."""
@@ -61,7 +62,8 @@ BRANCH_MAX_SUBSETS = 50_000
 """...or after enumerating this many completions in its subtrees."""
 
 BRANCH_SECONDS_PER_NODE = 3e-3
-"""Time of one node bound at p = 33, s (a few Frank-Wolfe steps; 2 cores under load)."""
+"""Time of one node bound at p = 33, s (a few Frank-Wolfe steps: 1-2.4 ms measured with one
+BLAS thread under load)."""
 
 BRANCH_MAX_POOL = 64
 """Branch and bound is tried on pools of at most this many candidates."""
@@ -466,7 +468,8 @@ ENUMERATION_SECONDS_PER_SUBSET = (2e-5, 1.4e-4)
 
 def exact_seconds(pool_size: int, m: int, parameters: int, criterion: Criterion) -> float:
     """Estimated seconds of the planner's exact search (:func:`exact_search`): enumeration time
-    for the pools it enumerates, the branch and bound's time limit where it runs, else 0."""
+    for the pools it enumerates, the branch and bound's at its node and completion limits where
+    it runs, else 0."""
     if m > pool_size:
         return 0.0
     count = subset_count(pool_size, m)
