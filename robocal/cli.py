@@ -24,10 +24,10 @@ EXIT_INTERRUPTED = 130
 
 
 def _progress_bar(enabled: bool, scenario=None):
-    """A ``progress(stage, done, total)`` callback drawing one bar per stage on stderr (TTY only,
-    :mod:`robocal.progress`), and its ``close``. With a scenario, the resource estimate of
-    :mod:`robocal.planning.budget` is printed first when the run will take more than 10 s or
-    1 GB, and the bars show it."""
+    """A ``progress(stage, done, total, work=None)`` callback drawing one bar per stage on stderr
+    (TTY only, :mod:`robocal.progress`: the work done inside each stage, the seconds spent), and
+    its ``close``. With a scenario, the resource estimate of :mod:`robocal.planning.budget` is
+    printed first when the run will take more than 10 s or 1 GB, and the bars show it."""
     if not enabled:
         return None, lambda: None
     from .progress import StageProgress
