@@ -51,7 +51,8 @@ import time
 from dataclasses import dataclass
 
 STAGES = ("pool", "bound", "exchange", "refine")
-UNITS = {"pool": "pool", "bound": "bound", "exchange": "starts", "refine": "step"}
+UNITS = {"pool": "pool", "bound": "bound", "exchange": "starts", "exact": "search",
+         "refine": "step"}
 BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} {unit}{postfix}"
 """A stage's bar: the count and its unit, then what it is and the seconds (no rate)."""
 MIN_INTERVAL = 0.1
@@ -210,10 +211,8 @@ class StageProgress:
         if not self.enabled:
             return
         with self._lock:
-            for name, bar in list(self.bars.items()):  # an earlier stage is over
-                if name != stage and self.active and self.active[0] == name:
-                    bar.n = bar.total
-                    bar.close()
+            for name in [name for name in self.bars if name != stage]:  # earlier stages are over
+                self.bars.pop(name).close()  # (an open bar would push the next one down a line)
             bar = self.bars.get(stage) or self._start(stage, total)
             if not self.active or self.active[0] != stage:
                 self.active = (stage, time.monotonic())
