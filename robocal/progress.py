@@ -28,13 +28,16 @@ What a ``progress`` callable of :func:`robocal.plan_experiments` receives:
   ========== ============================================================================
 
 The counts come from the loops themselves through :func:`tick`, which does nothing unless the
-planner installed a :class:`Reporter` (:func:`reporting`); it reads a clock and returns on most
-calls, and changes no arithmetic.
+planner installed a :class:`Reporter` (:func:`reporting`, a context variable of the planner's
+thread); it reads a clock and returns on most calls (0.3 microseconds measured, against 0.3 ms
+or more per position or iteration) and changes no arithmetic. Starts run on an ``executor``
+(another process or thread) report only when they finish; the exact search reports no counts.
 
 :class:`StageProgress` draws them on a terminal: the bar of the running stage shows the count
 and its fraction where the total is known (``140/3000 iterations, at most``: a cap; the exchange's
 ``2/4 starts, start 3: sweep 2, position 12/30``), the seconds spent and the estimate of
-:mod:`robocal.planning.budget` (``3 s of ~5 s est.``); a heartbeat thread
+:mod:`robocal.planning.budget` (``3 s of ~5 s est.``: wall-clock seconds against an estimate
+of one thread's CPU time, which a loaded machine exceeds); a heartbeat thread
 refreshes it every half second between reports. Nothing is drawn when stderr is not a
 terminal, so logs and pipes stay clean.
 """
