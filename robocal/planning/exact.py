@@ -58,7 +58,7 @@ such pools: with m near the identifiability minimum the relaxation is far below 
 BRANCH_MAX_NODES = 5_000
 """Branch and bound gives up (unproven) after this many bounded nodes..."""
 
-BRANCH_MAX_SUBSETS = 50_000
+BRANCH_MAX_SUBSETS = 100_000
 """...or after enumerating this many completions in its subtrees."""
 
 BRANCH_SECONDS_PER_NODE = 3e-3
