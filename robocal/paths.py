@@ -111,12 +111,17 @@ class TestPoses:
     position_world: np.ndarray
 
 
+MAX_NODES = 100_000
+"""Most nodes one path may have: each node is a test pose (an IK solve, and rows that every
+candidate's evaluation visits), so more is refused before anything is allocated."""
+
+
 # -- shapes, in part coordinates ---------------------------------------------------------------
 def segment(start, end, nodes: int) -> np.ndarray:
     """``nodes`` points equally spaced from ``start`` to ``end`` (both included), (nodes, 3), m."""
     a = check_vector(start, 3, "start ([x, y, z], m)")
     b = check_vector(end, 3, "end ([x, y, z], m)")
-    nodes = check_count(nodes, "nodes", minimum=2)
+    nodes = check_count(nodes, "nodes", minimum=2, maximum=MAX_NODES)
     if np.linalg.norm(b - a) == 0:
         raise InvalidInput(f"start and end are the same point {a.tolist()}; give distinct points")
     return _readonly(a + np.linspace(0.0, 1.0, nodes)[:, None] * (b - a))
@@ -139,15 +144,19 @@ def polyline(points, nodes: int | None = None, spacing: float | None = None) -> 
     if nodes is not None and spacing is not None:
         raise InvalidInput("give either nodes or spacing for a polyline, not both")
     if nodes is not None:
-        nodes = check_count(nodes, "nodes", minimum=2)
+        nodes = check_count(nodes, "nodes", minimum=2, maximum=MAX_NODES)
         s = np.concatenate([[0.0], np.cumsum(lengths)])
         t = np.linspace(0.0, s[-1], nodes)
         return _readonly(np.column_stack([np.interp(t, s, P[:, k]) for k in range(3)]))
     if spacing is not None:
         spacing = check_positive(spacing, "spacing (m)")
+        counts = [max(1, math.ceil(length / spacing - 1e-9)) for length in lengths]
+        if 1 + sum(counts) > MAX_NODES:
+            raise InvalidInput(f"spacing = {spacing:g} m gives {1 + sum(counts)} nodes along the "
+                               f"{float(np.sum(lengths)):g} m polyline, more than the supported "
+                               f"{MAX_NODES}; raise spacing")
         out = [P[:1]]
-        for a, b, length in zip(P[:-1], P[1:], lengths):
-            parts = max(1, math.ceil(length / spacing - 1e-9))
+        for a, b, parts in zip(P[:-1], P[1:], counts):
             out.append(a + np.linspace(0.0, 1.0, parts + 1)[1:, None] * (b - a))
         return _readonly(np.concatenate(out))
     return P
@@ -163,7 +172,7 @@ def arc(center, start, normal, sweep: float, nodes: int) -> np.ndarray:
     c = check_vector(center, 3, "center ([x, y, z], m)")
     s = check_vector(start, 3, "start ([x, y, z], m)")
     a = check_vector(normal, 3, "normal ([nx, ny, nz])")
-    nodes = check_count(nodes, "nodes", minimum=2)
+    nodes = check_count(nodes, "nodes", minimum=2, maximum=MAX_NODES)
     if np.linalg.norm(a) == 0:
         raise InvalidInput("normal must be a nonzero vector (the axis of the circle)")
     a = a / np.linalg.norm(a)

@@ -282,3 +282,21 @@ def test_csv_encodings(tmp_path, planar, data, ok, match):
     else:
         with pytest.raises(ScenarioError, match=match):
             paths.test_poses_from_table(planar, {"kind": "csv", "file": "p.csv"}, tmp_path)
+
+
+def test_a_path_of_more_nodes_than_supported_is_refused_before_allocating():
+    """nodes = 1e8 (or a spacing that gives as many) used to allocate until memory ran out."""
+    from robocal.errors import InvalidInput
+
+    big = paths.MAX_NODES + 1
+    with pytest.raises(InvalidInput, match=f"nodes = {big} is more than the supported"):
+        paths.segment([0, 0, 0], [1, 0, 0], big)
+    with pytest.raises(InvalidInput, match="more than the supported"):
+        paths.polyline([[0, 0, 0], [1, 0, 0]], nodes=10**8)
+    with pytest.raises(InvalidInput, match="more than the supported"):
+        paths.arc([0, 0, 0], [1, 0, 0], [0, 0, 1], 1.0, 10**8)
+    with pytest.raises(InvalidInput, match=r"spacing = 1e-09 m gives 1000000001 nodes .* raise spacing"):
+        paths.polyline([[0, 0, 0], [1, 0, 0]], spacing=1e-9)
+    # at the limit a spacing still works, with corners as nodes
+    P = paths.polyline([[0, 0, 0], [1, 0, 0], [1, 1, 0]], spacing=1e-3)
+    assert len(P) == 2001 and np.allclose(P[1000], [1, 0, 0])
