@@ -185,6 +185,9 @@ def main(argv: list | None = None, command=None) -> int:
 
 def run() -> None:
     """Console-script entry: ``sys.exit(main())``, with a broken pipe at exit also silenced."""
+    from ._cpus import cap_blas_threads
+
+    cap_blas_threads()  # before numpy: a thread per granted core, not per host core
     status = main()
     for name in ("SIGINT", "SIGHUP"):  # the work is done: a late signal must not change the status
         signum = getattr(signal, name, None)

@@ -13,8 +13,18 @@ from pathlib import Path
 
 import pytest
 
-import robocal
-from robocal import _launch
+from robocal._cpus import cap_blas_threads
+
+# One BLAS thread for the suite and the processes it starts (before numpy loads): its matrices are
+# small, and a CI machine may report far more cores than it grants (robocal._cpus).
+cap_blas_threads(1)
+import robocal  # noqa: E402
+from robocal import _launch  # noqa: E402
+
+if "numpy" in sys.modules:  # a plugin loaded numpy first: limit its pools now
+    from threadpoolctl import threadpool_limits
+
+    _BLAS_LIMIT = threadpool_limits(limits=1, user_api="blas")
 
 ROOT = Path(__file__).resolve().parents[1]
 _SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
