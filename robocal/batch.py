@@ -65,18 +65,27 @@ def plan_executor(jobs: int = 1, scheduler: str | None = None, timeout: float | 
     if scheduler:
         with dask_session(scheduler, timeout) as client:
             yield client.get_executor(), max(1, jobs)
-    elif jobs > 1:
-        from concurrent.futures import ProcessPoolExecutor
-
-        from .cli import _one_blas_thread
-
-        executor = ProcessPoolExecutor(max_workers=jobs, initializer=_one_blas_thread)
-        try:
-            yield executor, jobs
-        finally:
-            executor.shutdown(wait=False, cancel_futures=True)
     else:
-        yield None, 1
+        with process_pool(jobs) as executor:
+            yield executor, max(1, jobs)
+
+
+@contextlib.contextmanager
+def process_pool(jobs: int):
+    """A pool of ``jobs`` processes with one BLAS thread each (None for ``jobs <= 1``), shut down
+    without waiting for work left when the block ends (an interrupt)."""
+    if jobs <= 1:
+        yield None
+        return
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .cli import _one_blas_thread
+
+    executor = ProcessPoolExecutor(max_workers=jobs, initializer=_one_blas_thread)
+    try:
+        yield executor
+    finally:
+        executor.shutdown(wait=False, cancel_futures=True)
 
 
 def plan_text(scenario) -> tuple[str, float, float]:

@@ -3,26 +3,16 @@ needs, checked against a brute scan of plans at m - 1 and m."""
 
 import dataclasses
 import re
-import signal
 from pathlib import Path
 
 import pytest
 
 import robocal
-from robocal._launch import main
 from robocal.planning.planner import plan_experiments
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = ROOT / "scripts" / "examples" / "paper_2r_five.toml"
 TARGET = 6e-5
-
-
-@pytest.fixture(autouse=True)
-def _restore_signal_handlers():
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
-    yield
-    for s, h in saved.items():
-        signal.signal(s, h)
 
 
 @pytest.fixture
@@ -43,9 +33,10 @@ def _rows(out: str) -> dict:
     return rows
 
 
-def test_compare_gives_the_fewest_experiments_each_criterion_needs(target_scenario, capsys):
-    assert main(["compare", str(target_scenario), "--criteria", "D", "test-pose", "-q"]) == 0
-    out = capsys.readouterr().out
+def test_compare_gives_the_fewest_experiments_each_criterion_needs(target_scenario, cli):
+    status, out, _ = cli(["compare", target_scenario, "--criteria", "D", "test-pose", "-q"],
+                         [target_scenario])
+    assert status == 0
     assert "target max RMS error 0.0600 mm" in out
     rows = _rows(out)
     sc = robocal.load_scenario(target_scenario)
@@ -61,10 +52,9 @@ def test_compare_gives_the_fewest_experiments_each_criterion_needs(target_scenar
     assert int(rows["test-pose"][0]) < int(rows["D"][0])
 
 
-def test_compare_option_overrides_and_an_unreachable_target_is_stated(capsys):
-    assert main(["compare", str(EXAMPLE), "--criteria", "test-pose", "-q",
-                 "--target-error", "1e-9"]) == 0
-    out = capsys.readouterr().out
-    assert "not reached" in out and "certified bound" in out
-    assert main(["compare", str(EXAMPLE), "--target-error", "-3"]) == 2
-    assert "--target-error takes metres" in capsys.readouterr().err
+def test_compare_option_overrides_and_an_unreachable_target_is_stated(cli):
+    status, out, _ = cli(["compare", EXAMPLE, "--criteria", "test-pose", "-q",
+                          "--target-error", "1e-9"], [EXAMPLE])
+    assert status == 0 and "not reached" in out and "certified bound" in out
+    status, _, err = cli(["compare", EXAMPLE, "--target-error", "-3"])
+    assert status == 2 and "--target-error takes metres" in err

@@ -33,18 +33,11 @@ def trial_executor(jobs: int = 1, scheduler: str | None = None, timeout: float |
 
         with dask_session(scheduler, timeout) as client:
             yield client, executor_workers(client)
-    elif jobs > 1:
-        from concurrent.futures import ProcessPoolExecutor
-
-        from ..cli import _one_blas_thread
-
-        executor = ProcessPoolExecutor(max_workers=jobs, initializer=_one_blas_thread)
-        try:
-            yield executor, jobs
-        finally:
-            executor.shutdown(wait=False, cancel_futures=True)
     else:
-        yield None, 1
+        from ..batch import process_pool
+
+        with process_pool(jobs) as executor:
+            yield executor, max(1, jobs)
 
 
 def _progress(quiet: bool, budget, workers: int):
