@@ -64,9 +64,30 @@ def _sphere_rule(n: int):
 _U2, _WEIGHT = _sphere_rule(SPHERE_NODES)
 
 
+BLOCK_ROWS = 256
+"""Test poses per block of :func:`_cdf_squared`: its temporaries are (block, nodes) arrays, about
+8 of 8 MB each, instead of 8 of 33 kB per test pose (1 GB at 5 000 test poses, 20 GB at 100 000).
+Each row is computed alone, so the blocks give the same numbers, bit for bit."""
+
+
 def _cdf_squared(x, lam, with_density: bool = False):
     """P(sum lam_i z_i^2 <= x) for each row of lam (s, 3) >= 0 and x (s,) > 0: the average over
-    directions u of P(chi2_3 <= x / (u^T diag(lam) u)); with its density in x if asked."""
+    directions u of P(chi2_3 <= x / (u^T diag(lam) u)); with its density in x if asked. Rows are
+    processed :data:`BLOCK_ROWS` at a time (bounded memory)."""
+    lam = np.asarray(lam)
+    x = np.asarray(x, dtype=float)
+    if len(lam) <= BLOCK_ROWS:
+        return _cdf_squared_block(x, lam, with_density)
+    # a last block of one row would take numpy's vector product, not the matrix one: no 1-row block
+    starts = [i for i in range(0, len(lam), BLOCK_ROWS) if len(lam) - i > 1] + [len(lam)]
+    parts = [_cdf_squared_block(x[a:b], lam[a:b], with_density)
+             for a, b in zip(starts[:-1], starts[1:])]
+    if not with_density:
+        return np.concatenate(parts)
+    return np.concatenate([c for c, _ in parts]), np.concatenate([d for _, d in parts])
+
+
+def _cdf_squared_block(x, lam, with_density: bool):
     from scipy.special import erf
 
     g = np.asarray(lam) @ _U2.T                                    # (s, nodes)
