@@ -8,21 +8,27 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from robocal.criteria.test_pose import SUB_BLOCK
 from robocal.errors import InvalidInput
+from robocal.planning import budget as budget_module
 from robocal.planning.budget import (
     BOUND_ITERATIONS,
     BOUND_TIME_LIMIT,
     MAX_SECONDS,
     OVERHEAD_BYTES,
+    QUANTILE_PASSES,
     REFINE_ITERATIONS,
     SWEEPS_PER_START,
     available_memory,
     check_budget,
     estimate,
     loads_per_configuration,
+    memory_of_test_poses,
 )
+from robocal.planning.exact import small_pool_starts
 from robocal.planning.planner import plan_experiments
 from robocal.progress import StageProgress
 from robocal.scenario import load_scenario
@@ -36,17 +42,59 @@ def paper():
 
 
 def test_memory_is_linear_in_the_pool_with_the_documented_words(paper):
-    """memory = 8 N (2 r p + 24 n + 2 s + 110) + overhead, N = configurations x loads."""
+    """memory = 8 N (2 r p + 24 n + 510) + the test poses' bytes + overhead, N = configurations
+    x loads."""
     model = paper.problem.model
-    r, p, n, s = model.rows_per_experiment, len(model.parameter_names), 2, len(paper.problem.test_q)
+    r, p, n = model.rows_per_experiment, len(model.parameter_names), 2
     loads = loads_per_configuration(model, paper.options)
     assert loads == paper.options.force_directions  # elasto-static: no unloaded measurement
+    tests = memory_of_test_poses(paper.problem, paper.options)
     for configurations in (10, 1000):
         opt = replace(paper.options, candidates=configurations)
         b = estimate(paper.problem, opt, available=10**12)
         assert b.candidates == configurations * loads
+        assert b.test_pose_bytes == tests
         assert b.memory_bytes == pytest.approx(
-            8 * b.candidates * (2 * r * p + 24 * n + 2 * s + 110) + OVERHEAD_BYTES, rel=1e-12)
+            8 * b.candidates * (2 * r * p + 24 * n + 510) + tests + OVERHEAD_BYTES, rel=1e-12)
+
+
+def _with_test_poses(problem, s):
+    """The problem with s test poses: its path's configurations repeated (no inverse kinematics)."""
+    k = -(-s // len(problem.test_q))
+    return replace(problem, test_q=np.tile(problem.test_q, (k, 1))[:s],
+                   test_wrench_world=np.tile(problem.test_wrench_world, (k, 1))[:s])
+
+
+def test_the_test_poses_enter_memory_and_time_as_the_model_says(paper):
+    """The test poses' memory: their rows (2 r0 p + p^2 words each) and the largest of the arrays
+    held one at a time: the quantiles' blocks (8 x 256 x 4 096 words) up to about 7 000 test
+    poses, beyond them the exchange's or the refinement's words per test pose; bound, exchange,
+    refine and evaluate are affine in s with the documented rates; the part that grows with s is reported per stage and is zero at s = 0."""
+    model, opt = paper.problem.model, paper.options
+    r, p, m, nv, r0 = model.rows_per_experiment, len(model.parameter_names), opt.experiments, 5, 3
+    words = 2 * r0 * p + p * p + max(2 * SUB_BLOCK * r * r0, 3 * m * nv * r * r0)
+    budgets = [estimate(_with_test_poses(paper.problem, s), opt, available=10**12)
+               for s in (10_000, 11_000, 12_000, 100_000, 1000, 100)]
+    a, b, c, big, small, tiny = budgets
+    assert b.test_pose_bytes - a.test_pose_bytes == pytest.approx(8 * 1000 * words, rel=1e-12)
+    assert c.test_pose_bytes - b.test_pose_bytes == pytest.approx(8 * 1000 * words, rel=1e-12)
+    rows = 2 * r0 * p + p * p
+    assert small.test_pose_bytes == pytest.approx(8 * (1000 * rows + 8 * 256 * 64**2), rel=1e-12)
+    assert tiny.test_pose_bytes == pytest.approx(8 * 100 * (rows + 8 * 64**2), rel=1e-12)
+    per_test_pose = {  # s / second of each stage (module docstring)
+        "bound": BOUND_ITERATIONS[1] * (p * p * 2e-9 + 7e-8),
+        "exchange": small_pool_starts(a.candidates, opt.starts, m, opt.exact) * (1.2e-5 + 6e-6 * p),
+        "refine": REFINE_ITERATIONS * (5e-7 + 2.9e-7 * m * nv),
+        "evaluate": 3e-5 + QUANTILE_PASSES * 1.5e-3}
+    for stage, rate in per_test_pose.items():
+        assert b.stage_seconds[stage] - a.stage_seconds[stage] == pytest.approx(1000 * rate,
+                                                                                rel=1e-9)
+        assert c.test_pose_seconds[stage] == pytest.approx(12_000 * rate, rel=1e-9)
+    assert c.test_pose_seconds["pool"] == 0.0
+    assert estimate(_with_test_poses(paper.problem, 1), opt).test_pose_seconds["evaluate"] > 0
+    # 100 000 test poses on the 2R arm: about a GB and minutes, mostly the test poses
+    assert 0.8e9 < big.test_pose_bytes < big.memory_bytes < 2e9
+    assert big.test_pose_seconds["evaluate"] > 0.5 * big.seconds
 
 
 def test_the_time_model_is_affine_in_the_pool_and_linear_in_the_starts(paper):
@@ -127,6 +175,59 @@ def test_absurd_time_names_the_stage_and_key(paper):
         check_budget(paper.problem, opt, available=10**15)
     assert estimate(paper.problem, replace(paper.options, refine=False)).stage_seconds["refine"] == 0
     assert MAX_SECONDS == 86400
+
+
+def test_too_many_test_poses_are_refused_naming_the_path_nodes(paper):
+    """Memory that the test poses take, more than is available: the refusal says so and names
+    [test_path] nodes (and spacing, [[test_poses]]) instead of the pool's keys."""
+    big = _with_test_poses(paper.problem, 100_000)
+    b = estimate(big, paper.options, available=10**12)
+    with pytest.raises(InvalidInput, match=r"and 100000 test poses \(.* of it for the test poses\), "
+                                           r"more than the .* available on this machine; use fewer "
+                                           r"test poses: lower \[test_path\] nodes or raise its "
+                                           r"spacing.*\(now 100000 test poses\)"):
+        check_budget(big, paper.options, available=int(b.memory_bytes / 2))
+    with pytest.raises(InvalidInput, match=r"lower \[planner\] candidates"):  # the pool's fault
+        check_budget(paper.problem, replace(paper.options, candidates=10**6),
+                     available=int(OVERHEAD_BYTES * 1.5))
+
+
+
+def test_too_long_for_the_test_poses_names_the_path_nodes(paper, monkeypatch):
+    """A time limit the test poses' evaluation exceeds (the limit lowered to a minute: 100 000
+    test poses are estimated at minutes): the refusal names the stage and [test_path] nodes."""
+    big = _with_test_poses(paper.problem, 100_000)
+    monkeypatch.setattr(budget_module, "MAX_SECONDS", 60.0)
+    with pytest.raises(InvalidInput, match=r"would take about .* \(evaluate: .*\), more than the "
+                                           r"1 min robocal accepts; use fewer test poses: lower "
+                                           r"\[test_path\] nodes .*\(now 100000 test poses\)"):
+        check_budget(big, paper.options, available=10**15)
+
+
+def test_robocal_plan_refuses_a_100000_node_path_up_front(tmp_path, monkeypatch, capsys):
+    """``robocal plan`` on the 2R example with ``[test_path] nodes = 100000`` on a machine with
+    less memory than the estimate (1.2 GB; 500 MB made available here): refused before the
+    pool is drawn, the message naming [test_path] nodes; nothing written."""
+    from robocal import cli
+    from robocal.planning import candidates as candidates_module
+
+    text = (ROOT / "scripts/examples/paper_2r_five.toml").read_text()
+    assert "nodes = 61" in text
+    scenario = tmp_path / "long_path.toml"
+    scenario.write_text(text.replace("nodes = 61", "nodes = 100000"))
+    monkeypatch.setattr(budget_module, "available_memory", lambda: 500 * 10**6)
+
+    def no_pool(*a, **k):  # the refusal comes before any planning work
+        raise AssertionError("the pool was drawn")
+
+    monkeypatch.setattr(candidates_module, "build_pool", no_pool)
+    from robocal.planning import planner as planner_module
+    monkeypatch.setattr(planner_module, "build_pool", no_pool)
+    code = cli.main(["plan", "-q", str(scenario), "-o", str(tmp_path / "plan.json")])
+    err = capsys.readouterr().err
+    assert code == cli.EXIT_USER_ERROR
+    assert "100000 test poses" in err and "[test_path] nodes" in err and "500 MB available" in err
+    assert not (tmp_path / "plan.json").exists()
 
 
 def test_available_memory_is_positive():

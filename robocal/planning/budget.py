@@ -75,7 +75,8 @@ _POOL_FIXED = 0.02
 _POOL_PER_CONFIGURATION_JOINT = 9e-6
 _POOL_PER_CANDIDATE_ENTRY = 6e-8  # per number of the pool's rows (r p per candidate)
 _POOL_PER_SLOW_CHECK = 1.5e-4  # per configuration drawn for collisions or line of sight
-_BOUND_PER_TEST_ENTRY = 1.05e-8  # per iteration and s p^2
+_BOUND_PER_SQUARE = 1.7e-6  # per iteration and p^2 (fitted at s = 200 with the next two)
+_BOUND_PER_TEST_ENTRY = 2e-9  # per iteration and s p^2
 _BOUND_PER_CANDIDATE_ENTRY = 9e-10  # per iteration and N r p
 _BOUND_PER_CONFIGURATION_ENTRY = 6.5e-9  # per iteration and c r p (the active set)
 _EXCHANGE_PER_CANDIDATE_ENTRY = 1.3e-6  # per start and N r p
@@ -83,6 +84,19 @@ _EXCHANGE_PER_POSITION_CANDIDATE = 3e-8  # per position visited and candidate
 _EXCHANGE_PER_POSITION_CUBE = 6e-8  # per position visited and p^3
 _REFINE_PER_ITERATION = (1.9e-3, 9.5e-5, 1e-6, 1.9e-10)  # joint: 1, V, V r p, V^3
 _REFINE_BLOCK_PER_ITERATION_VARIABLE = 2.6e-4
+# the test poses' share (s: test poses), fitted on s = 200 .. 20 000 (module docstring)
+_BOUND_PER_TEST_POSE = 7e-8  # per iteration and test pose, besides s p^2
+_EXCHANGE_PER_TEST_POSE = (1.2e-5, 6e-6)  # per start and test pose: 1, p
+_REFINE_PER_ITERATION_TEST_POSE = (5e-7, 2.9e-7)  # joint, per iteration and test pose: 1, V
+_EVALUATE_PER_TEST_POSE = 3e-5  # the plan's evaluation (covariance at each test pose)
+_QUANTILE_PER_TEST_POSE = 1.5e-3  # one error quantile per test pose (robocal.quantile)
+QUANTILE_PASSES = 2
+"""Times ``robocal plan`` computes the quantiles at every test pose: the plan file, the summary."""
+TEST_ROWS_PER_POSE = 3
+"""Rows r0 of a test pose's error (its position at the tool point)."""
+IK_SECONDS_PER_NODE = 5e-4
+"""Inverse kinematics of a test path's node at scenario load (before :func:`estimate` can run;
+for the message that names ``[test_path] nodes``, not part of the estimate)."""
 
 
 @dataclass(frozen=True)
@@ -94,8 +108,12 @@ class Budget:
         candidates: configurations times loads (the pool size N).
         rows, parameters, test_poses: r, p and s of the memory and time models.
         memory_bytes: estimated peak memory, bytes.
-        stage_seconds: estimated seconds of ``pool``, ``bound``, ``exchange``, ``refine``.
+        stage_seconds: estimated seconds of ``pool``, ``bound``, ``exchange``, ``exact``,
+            ``refine``, ``evaluate`` (the plan's evaluation and error quantiles at the test
+            poses, for the plan file and the summary).
         available_bytes: memory available on this machine now (None: unknown).
+        test_pose_bytes: the part of ``memory_bytes`` that grows with the test poses.
+        test_pose_seconds: the part of each stage's seconds that grows with the test poses.
     """
 
     configurations: int
@@ -106,6 +124,8 @@ class Budget:
     memory_bytes: float
     stage_seconds: dict[str, float] = field(default_factory=dict)
     available_bytes: int | None = None
+    test_pose_bytes: float = 0.0
+    test_pose_seconds: dict[str, float] = field(default_factory=dict)
 
     @property
     def seconds(self) -> float:
@@ -170,27 +190,70 @@ def estimate(problem, options, candidates=None, available: int | None = None) ->
     n = model.robot.dof
     r, p = int(model.rows_per_experiment), len(model.parameter_names)
     s = len(problem.test_q)
-    m = int(options.experiments)
     configurations = len(candidates) if candidates is not None else int(options.candidates)
     N = configurations * loads_per_configuration(model, options)
-    memory = 8.0 * N * (2 * r * p + 24 * n + 2 * s + 110) + OVERHEAD_BYTES
+    tests_bytes = memory_of_test_poses(problem, options, s)
+    memory = 8.0 * N * (2 * r * p + 24 * n + 510) + tests_bytes + OVERHEAD_BYTES
+    stages = _stage_seconds(problem, options, candidates, configurations, N, s)
+    without = _stage_seconds(problem, options, candidates, configurations, N, 0)
+    return Budget(configurations, N, r, p, s, memory, stages,
+                  available_memory() if available is None else available, tests_bytes,
+                  {k: v - without[k] for k, v in stages.items()})
+
+
+def _stage_seconds(problem, options, candidates, configurations: int, N: int,
+                   s: int) -> dict[str, float]:
+    """Seconds per stage (module docstring) with s test poses."""
     from .exact import exact_seconds, small_pool_starts
 
+    model, m = problem.model, int(options.experiments)
+    r, p = int(model.rows_per_experiment), len(model.parameter_names)
+    tests = _uses_test_poses(options.criterion)
     starts = small_pool_starts(N, options.starts, m, options.exact)  # more on small pools
-    stages = {
+    return {
         "pool": _pool_seconds(problem, configurations, N, r, p, candidates is not None),
         "bound": (_bound_seconds(N, configurations, r, p, s, options)
                   if options.criterion.bounded else 0.0),
         "exchange": starts * (N * r * p * _EXCHANGE_PER_CANDIDATE_ENTRY
                               + min(options.max_sweeps + 4, SWEEPS_PER_START) * m
                               * (N * _EXCHANGE_PER_POSITION_CANDIDATE
-                                 + p**3 * _EXCHANGE_PER_POSITION_CUBE)),
+                                 + p**3 * _EXCHANGE_PER_POSITION_CUBE)
+                              + (s * (_EXCHANGE_PER_TEST_POSE[0] + _EXCHANGE_PER_TEST_POSE[1] * p)
+                                 if tests else 0.0)),
         "exact": (exact_seconds(N, m, p, options.criterion) if options.exact else 0.0),
-        "refine": (_refine_seconds(problem, options)
+        "refine": (_refine_seconds(problem, options, s)
                    if options.refine and candidates is None else 0.0),
+        "evaluate": s * (_EVALUATE_PER_TEST_POSE + QUANTILE_PASSES * _QUANTILE_PER_TEST_POSE),
     }
-    return Budget(configurations, N, r, p, s, memory, stages,
-                  available_memory() if available is None else available)
+
+
+def _uses_test_poses(criterion) -> bool:
+    """Whether the criterion's exchange and refinement work at every test pose (test-pose,
+    test-pose-mean), not only on the information matrix."""
+    from ..criteria.test_pose import TestRowsCriterion
+
+    return isinstance(criterion, TestRowsCriterion)
+
+
+def memory_of_test_poses(problem, options, s: int | None = None) -> float:
+    """Memory that grows with the s test poses, bytes: their rows (s r0 p, twice) and the bound's
+    (s p^2), plus the largest of the arrays the stages hold one at a time: the exchange's product
+    of a block of 64 candidates with every test pose (``2 64 r r0 s``), the refinement's
+    Jacobians of every test pose's error (``3 m nv r r0 s``), and the quantiles' blocks of 256
+    test poses times 4 096 directions (8 of them, :mod:`robocal.quantile`)."""
+    from ..criteria.test_pose import SUB_BLOCK
+    from ..quantile import BLOCK_ROWS, SPHERE_NODES
+
+    model = problem.model
+    s = len(problem.test_q) if s is None else int(s)
+    r0 = TEST_ROWS_PER_POSE
+    r, p = int(model.rows_per_experiment), len(model.parameter_names)
+    nv = model.robot.dof + (3 if model.uses_wrench and options.loads is None else 0)
+    tests = _uses_test_poses(options.criterion)
+    exchange = 2 * SUB_BLOCK * r * r0 * s if tests else 0
+    refine = 3 * int(options.experiments) * nv * r * r0 * s if tests and options.refine else 0
+    quantile = 8 * min(s, BLOCK_ROWS) * SPHERE_NODES**2
+    return 8.0 * (s * (2 * r0 * p + p * p) + max(exchange, refine, quantile))
 
 
 def _pool_seconds(problem, configurations: int, N: int, r: int, p: int, user_pool: bool) -> float:
@@ -214,12 +277,14 @@ def _pool_seconds(problem, configurations: int, N: int, r: int, p: int, user_poo
 def _bound_seconds(N: int, configurations: int, r: int, p: int, s: int, options) -> float:
     """The relaxation bound: typical iterations times the cost of one (module docstring)."""
     typical = BOUND_ITERATIONS[0 if N == configurations else 1]
-    per_iteration = (s * p * p * _BOUND_PER_TEST_ENTRY + N * r * p * _BOUND_PER_CANDIDATE_ENTRY
+    per_iteration = (p * p * _BOUND_PER_SQUARE
+                     + s * (p * p * _BOUND_PER_TEST_ENTRY + _BOUND_PER_TEST_POSE)
+                     + N * r * p * _BOUND_PER_CANDIDATE_ENTRY
                      + configurations * r * p * _BOUND_PER_CONFIGURATION_ENTRY)
     return min(BOUND_TIME_LIMIT, min(int(options.bound_iterations), typical) * per_iteration)
 
 
-def _refine_seconds(problem, options) -> float:
+def _refine_seconds(problem, options, s: int) -> float:
     """The refinement: one joint SLSQP, or one experiment at a time for large designs without
     a discrete load or a tracker's sight (as :func:`robocal.planning.refine.refine` chooses)."""
     from . import refine_blocks
@@ -233,7 +298,9 @@ def _refine_seconds(problem, options) -> float:
         return iterations * nv * _REFINE_BLOCK_PER_ITERATION_VARIABLE
     r, p = int(model.rows_per_experiment), len(model.parameter_names)
     a, b, c, d = _REFINE_PER_ITERATION
-    return REFINE_ITERATIONS * (a + V * (b + c * r * p) + d * V**3)
+    s = s if _uses_test_poses(options.criterion) else 0
+    e, f = _REFINE_PER_ITERATION_TEST_POSE  # the epigraph: one constraint per test pose
+    return REFINE_ITERATIONS * (a + V * (b + c * r * p) + d * V**3 + s * (e + f * V))
 
 
 def _pool_keys(budget: Budget, options, user_pool: bool) -> str:
@@ -243,6 +310,11 @@ def _pool_keys(budget: Budget, options, user_pool: bool) -> str:
     if budget.candidates > budget.configurations:
         keys += f" or force_directions (now {options.force_directions})"
     return keys
+
+
+def _test_keys(budget: Budget) -> str:
+    return (f"use fewer test poses: lower [test_path] nodes or raise its spacing, or give fewer "
+            f"[[test_poses]] (now {budget.test_poses} test poses)")
 
 
 def check_budget(problem, options, candidates=None, available: int | None = None) -> Budget:
@@ -256,11 +328,14 @@ def check_budget(problem, options, candidates=None, available: int | None = None
     budget = estimate(problem, options, candidates, available)
     user_pool = candidates is not None
     if budget.available_bytes is not None and budget.memory_bytes > budget.available_bytes:
+        tests = budget.test_pose_bytes > 0.5 * (budget.memory_bytes - OVERHEAD_BYTES)
         raise InvalidInput(
             f"planning would need about {_size(budget.memory_bytes)} of memory for "
             f"{budget.candidates} candidates ({budget.rows} rows x {budget.parameters} parameters "
-            f"each), more than the {_size(budget.available_bytes)} available on this machine; "
-            + _pool_keys(budget, options, user_pool))
+            f"each) and {budget.test_poses} test poses"
+            + (f" ({_size(budget.test_pose_bytes)} of it for the test poses)" if tests else "")
+            + f", more than the {_size(budget.available_bytes)} available on this machine; "
+            + (_test_keys(budget) if tests else _pool_keys(budget, options, user_pool)))
     if budget.seconds > MAX_SECONDS:
         worst = max(budget.stage_seconds, key=budget.stage_seconds.get)
         lower = {"pool": _pool_keys(budget, options, user_pool),
@@ -271,7 +346,11 @@ def check_budget(problem, options, candidates=None, available: int | None = None
                    f"{options.experiments})",
                  "exact": _pool_keys(budget, options, user_pool),
                  "refine": f"set [planner] refine = false or lower [calibration] experiments (now "
-                           f"{options.experiments})"}[worst]
+                           f"{options.experiments})",
+                 "evaluate": _test_keys(budget)}[worst]
+        if worst != "evaluate" and budget.test_pose_seconds.get(worst, 0.0) > 0.5 * \
+                budget.stage_seconds[worst]:  # the test poses make it long
+            lower = _test_keys(budget) + "; or " + lower
         raise InvalidInput(
             f"planning would take about {_duration(budget.seconds)} ({worst}: "
             f"{_duration(budget.stage_seconds[worst])}), more than the "
@@ -282,4 +361,4 @@ def check_budget(problem, options, candidates=None, available: int | None = None
 
 
 __all__ = ["Budget", "MAX_SECONDS", "available_memory", "check_budget", "estimate",
-           "loads_per_configuration"]
+           "loads_per_configuration", "memory_of_test_poses"]
