@@ -69,7 +69,8 @@ def test_the_test_poses_enter_memory_and_time_as_the_model_says(paper):
     """The test poses' memory: their rows (2 r0 p + p^2 words each) and the largest of the arrays
     held one at a time: the quantiles' blocks (8 x 256 x 4 096 words) up to about 7 000 test
     poses, beyond them the exchange's or the refinement's words per test pose; bound, exchange,
-    refine and evaluate are affine in s with the documented rates; the part that grows with s is reported per stage and is zero at s = 0."""
+    refine and evaluate are affine in s with the documented rates, and the part that grows with s
+    is reported per stage (none for the pool)."""
     model, opt = paper.problem.model, paper.options
     r, p, m, nv, r0 = model.rows_per_experiment, len(model.parameter_names), opt.experiments, 5, 3
     words = 2 * r0 * p + p * p + max(2 * SUB_BLOCK * r * r0, 3 * m * nv * r * r0)
