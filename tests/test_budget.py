@@ -83,10 +83,10 @@ def test_the_test_poses_enter_memory_and_time_as_the_model_says(paper):
     assert small.test_pose_bytes == pytest.approx(8 * (1000 * rows + 8 * 256 * 64**2), rel=1e-12)
     assert tiny.test_pose_bytes == pytest.approx(8 * 100 * (rows + 8 * 64**2), rel=1e-12)
     per_test_pose = {  # s / second of each stage (module docstring)
-        "bound": BOUND_ITERATIONS[1] * (p * p * 2e-9 + 7e-8),
+        "bound": BOUND_ITERATIONS[1] * (p * p * 2e-9 + 9e-8),
         "exchange": small_pool_starts(a.candidates, opt.starts, m, opt.exact) * (1.2e-5 + 6e-6 * p),
         "refine": REFINE_ITERATIONS * (5e-7 + 2.9e-7 * m * nv),
-        "evaluate": 3e-5 + QUANTILE_PASSES * 1.5e-3}
+        "evaluate": 3e-5 + QUANTILE_PASSES * 1.8e-3}
     for stage, rate in per_test_pose.items():
         assert b.stage_seconds[stage] - a.stage_seconds[stage] == pytest.approx(1000 * rate,
                                                                                 rel=1e-9)

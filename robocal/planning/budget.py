@@ -4,11 +4,16 @@
 
 * **memory** (bytes): the candidate pool holds, per candidate (a configuration times a load),
   the raw and the whitened rows (``2 r p`` numbers: r rows per experiment, p parameters), the
-  chain kinematics the rows are made from (about ``12 n`` numbers for n joints) and the exchange's
-  per-candidate blocks over the s test poses (``2 s``), 8 bytes each, plus a fixed overhead. The
-  counts were fitted to :mod:`tracemalloc` peaks of :func:`~robocal.plan_experiments` (2R arm,
-  N = 6 144 and 49 152: 9.8 and 64 MB; KR 270 combined, N = 1 400 and 4 200: 7.7 and 14 MB) and
-  err on the high side.
+  chain kinematics the rows are made from (about ``12 n`` numbers for n joints) and about 500
+  numbers of per-candidate work, 8 bytes each, plus a fixed overhead. The counts were fitted to
+  :mod:`tracemalloc` peaks of :func:`~robocal.plan_experiments` (2R arm, N = 6 144 and 49 152:
+  9.8 and 64 MB; KR 270 combined, N = 1 400 and 4 200: 7.7 and 14 MB; 200 test poses) and err on
+  the high side. The s test poses (:func:`memory_of_test_poses`) add their rows (``2 r0 p + p^2``
+  numbers each, r0 = 3) and the largest of the arrays the stages hold one at a time: the
+  exchange's product of 64 candidates with every test pose (``2 64 r r0 s``), the refinement's
+  Jacobians of every test pose's error (``3 m nv r r0 s``) and the quantiles' blocks of 256
+  test poses times 4 096 directions (8 of them: 67 MB from 256 test poses on). Nothing in the
+  estimate is a candidates x test poses array: none is held (the exchange works in blocks).
 * **time** (s) per stage, from per-unit rates fitted to the CPU time (``time.process_time``) of
   single-threaded runs (one BLAS thread, ``workers = 1``) of the code as it is, on a 2-core
   machine loaded by other work: CPU time, not wall time, so that the load enters the fit less
@@ -34,7 +39,18 @@
     block-coordinate refinement of larger designs (:mod:`~robocal.planning.refine_blocks`)
     runs at most ``2 m 15`` iterations of ``2.6e-4 nv`` each;
   - exact: :func:`robocal.planning.exact.exact_seconds` (exchange starts as the planner runs
-    them, :func:`~robocal.planning.exact.small_pool_starts`).
+    them, :func:`~robocal.planning.exact.small_pool_starts`);
+  - the test poses, for the criteria evaluated at each of them (test-pose, test-pose-mean):
+    the bound's iterations cost ``1.7e-6 p^2 + s (2e-9 p^2 + 9e-8)`` (instead of a rate of s
+    p^2 fitted at s = 200 alone), the exchange ``(1.2e-5 + 6e-6 p) s`` per start, the joint
+    refinement's epigraph (one constraint per test pose) ``(5e-7 + 2.9e-7 V) s`` per iteration;
+  - evaluate: the plan's evaluation at the test poses (``3e-5 s``) and its error quantiles,
+    which ``robocal plan`` computes twice (plan file and summary, :data:`QUANTILE_PASSES`):
+    ``1.8e-3 s`` each.
+
+  Not in the estimate: loading the scenario, where a path's nodes are solved by inverse
+  kinematics before the estimate can run (0.45 ms per node measured on the 2R arm, 0.9 ms on
+  the KR 270: 9 and 18 s at 20 000 nodes, about 45 s at 100 000 on the 2R arm).
 
   Fitted on 19 cases (2R paper arm N = 3 072 and 24 576; KR 270 combined N = 3 328 and 13 312,
   its drilling cell with collisions and a tracker, the spar on its track; UR10 geometric and
@@ -46,8 +62,31 @@
   estimated 0.2, 3.2, 5.8, 5.6 s (before these rates: 2, 3.8, 43, 85 s). They are the order
   of magnitude, not a promise; they decide only what is absurd.
 
+  The test poses' rates were fitted on the 2R paper arm (N = 3 072, m = 5, p = 2) and the KR
+  270 drilling cell (N = 3 328, m = 24, p = 30) with ``[test_path] nodes`` = 200, 1 000, 5 000
+  and 20 000 (CPU time of each stage, peak RSS of plan, plan file and summary by
+  ``/usr/bin/time -v``; a loaded 2-core machine). Estimated / measured:
+
+  ======  ==========  ==========  ==========  ==========  ==========  ============
+  s       bound       exchange    refine      evaluate    whole       peak memory
+  ======  ==========  ==========  ==========  ==========  ==========  ============
+  2R arm
+  1 000   0.10/0.10   0.16/0.16   1.2/0.61    3.6/3.6     5.1/4.5     291/218 MB
+  5 000   0.41/0.39   0.44/0.37   4.3/2.1     18/17       23/20       291/225 MB
+  20 000  1.6/1.1     1.5/1.3     16/8.6      73/40       92/50       411/316 MB
+  KR 270
+  1 000   3.1/1.3     1.8/1.2     11/5.2      3.6/2.8     19/10       308/223 MB
+  5 000   9.1/6.4     3.4/1.9     36/22       18/12       67/43       508/352 MB
+  20 000  32/29       9.1/8.4     131/121     73/47       244/206     1 338/881 MB
+  ======  ==========  ==========  ==========  ==========  ==========  ============
+
+  100 000 nodes on the 2R arm (``robocal plan``): estimated 1.16 GB and 6.3 min, measured 918
+  MB and 345 s of CPU time including the 45 s load (before the quantiles were computed in
+  blocks: more than 20 GB, killed).
+
 :func:`check_budget` refuses (:class:`~robocal.errors.InvalidInput`), naming the scenario key to
-lower, when the memory exceeds what the machine has available now (``MemAvailable`` of
+lower (the path's nodes or spacing when the test poses take most of the memory or of the
+longest stage), when the memory exceeds what the machine has available now (``MemAvailable`` of
 ``/proc/meminfo``, else ``os.sysconf``) or the time exceeds :data:`MAX_SECONDS`.
 """
 
@@ -85,11 +124,11 @@ _EXCHANGE_PER_POSITION_CUBE = 6e-8  # per position visited and p^3
 _REFINE_PER_ITERATION = (1.9e-3, 9.5e-5, 1e-6, 1.9e-10)  # joint: 1, V, V r p, V^3
 _REFINE_BLOCK_PER_ITERATION_VARIABLE = 2.6e-4
 # the test poses' share (s: test poses), fitted on s = 200 .. 20 000 (module docstring)
-_BOUND_PER_TEST_POSE = 7e-8  # per iteration and test pose, besides s p^2
+_BOUND_PER_TEST_POSE = 9e-8  # per iteration and test pose, besides s p^2
 _EXCHANGE_PER_TEST_POSE = (1.2e-5, 6e-6)  # per start and test pose: 1, p
 _REFINE_PER_ITERATION_TEST_POSE = (5e-7, 2.9e-7)  # joint, per iteration and test pose: 1, V
 _EVALUATE_PER_TEST_POSE = 3e-5  # the plan's evaluation (covariance at each test pose)
-_QUANTILE_PER_TEST_POSE = 1.5e-3  # one error quantile per test pose (robocal.quantile)
+_QUANTILE_PER_TEST_POSE = 1.8e-3  # one error quantile per test pose (robocal.quantile)
 QUANTILE_PASSES = 2
 """Times ``robocal plan`` computes the quantiles at every test pose: the plan file, the summary."""
 TEST_ROWS_PER_POSE = 3
