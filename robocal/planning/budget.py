@@ -80,7 +80,7 @@
   20 000  32/29       9.1/8.4     131/121     73/47       244/206     1 338/881 MB
   ======  ==========  ==========  ==========  ==========  ==========  ============
 
-  100 000 nodes on the 2R arm (``robocal plan``): estimated 1.16 GB and 6.3 min, measured 918
+  100 000 nodes on the 2R arm (``robocal plan``): estimated 1.16 GB and 7.6 min, measured 918
   MB and 345 s of CPU time including the 45 s load (before the quantiles were computed in
   blocks: more than 20 GB, killed).
 
