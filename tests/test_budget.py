@@ -251,3 +251,24 @@ def test_progress_shows_the_running_stage_with_the_estimate():
     quiet = io.StringIO()  # not a terminal: nothing is drawn
     StageProgress({"pool": 3.0}, stream=quiet).close()
     assert quiet.getvalue() == ""
+
+
+@pytest.mark.parametrize("s", [257, 600, 1025])
+def test_the_quantiles_blocks_give_the_numbers_of_one_block(s):
+    """The quantile's distribution function in blocks of 256 test poses (bounded memory: the
+    estimate counts one block) equals the single (s, 4 096) computation bit for bit, density
+    included, with a last block of one row folded into the one before."""
+    from threadpoolctl import threadpool_limits
+
+    from robocal import quantile
+
+    rng = np.random.default_rng(7)
+    lam = rng.uniform(0.0, 1.0, size=(s, 3))
+    lam[: s // 5, 2] = 0.0  # planar errors: a zero eigenvalue
+    x = rng.uniform(0.5, 8.0, size=s)
+    with threadpool_limits(limits=1, user_api="blas"):
+        whole = quantile._cdf_squared_block(x, lam, True)
+        blocked = quantile._cdf_squared(x, lam, True)
+    assert quantile.BLOCK_ROWS == 256 < s
+    assert np.array_equal(whole[0], blocked[0]) and np.array_equal(whole[1], blocked[1])
+    assert np.all((0 <= blocked[0]) & (blocked[0] <= 1))
