@@ -205,18 +205,20 @@ def test_too_long_for_the_test_poses_names_the_path_nodes(paper, monkeypatch):
         check_budget(big, paper.options, available=10**15)
 
 
-def test_robocal_plan_refuses_a_100000_node_path_up_front(tmp_path, monkeypatch, capsys):
-    """``robocal plan`` on the 2R example with ``[test_path] nodes = 100000`` on a machine with
-    less memory than the estimate (1.2 GB; 500 MB made available here): refused before the
-    pool is drawn, the message naming [test_path] nodes; nothing written."""
+def test_robocal_plan_refuses_a_long_path_up_front(tmp_path, monkeypatch, capsys):
+    """``robocal plan`` on the 2R example with ``[test_path] nodes = 5000`` on a machine with
+    less memory than the estimate (291 MB; 250 MB made available here): refused before the
+    pool is drawn, the message naming [test_path] nodes; nothing written. (100 000 nodes are
+    refused the same way on a machine with less than about 1.2 GB, but their IK alone takes
+    about 40 s.)"""
     from robocal import cli
     from robocal.planning import candidates as candidates_module
 
     text = (ROOT / "scripts/examples/paper_2r_five.toml").read_text()
     assert "nodes = 61" in text
     scenario = tmp_path / "long_path.toml"
-    scenario.write_text(text.replace("nodes = 61", "nodes = 100000"))
-    monkeypatch.setattr(budget_module, "available_memory", lambda: 500 * 10**6)
+    scenario.write_text(text.replace("nodes = 61", "nodes = 5000"))
+    monkeypatch.setattr(budget_module, "available_memory", lambda: 250 * 10**6)
 
     def no_pool(*a, **k):  # the refusal comes before any planning work
         raise AssertionError("the pool was drawn")
@@ -227,7 +229,7 @@ def test_robocal_plan_refuses_a_100000_node_path_up_front(tmp_path, monkeypatch,
     code = cli.main(["plan", "-q", str(scenario), "-o", str(tmp_path / "plan.json")])
     err = capsys.readouterr().err
     assert code == cli.EXIT_USER_ERROR
-    assert "100000 test poses" in err and "[test_path] nodes" in err and "500 MB available" in err
+    assert "5000 test poses" in err and "[test_path] nodes" in err and "250 MB available" in err
     assert not (tmp_path / "plan.json").exists()
 
 
