@@ -80,3 +80,25 @@ def brute_force(rows: np.ndarray, criterion, m: int) -> tuple[float, tuple[int, 
         if v < best:
             best, arg = v, design
     return float(best), arg
+
+
+def screen_swaps(crit, rows: np.ndarray, design) -> list:
+    """``(exact, lower, value)`` at each position of ``design`` for ``crit``'s exchange screen:
+    the exact criterion value of every swap (M - B_i^T B_i + B_c^T B_c, brute force), the
+    screen's lower bounds and the design's value, with ``finite`` swaps checked to be bounded
+    from below (the screen's contract)."""
+    M = rows[list(design)].reshape(-1, rows.shape[-1])
+    M = M.T @ M
+    scr = crit.screen(rows)
+    scr.refresh(M)
+    value = crit.value(M)
+    out = []
+    for i in design:
+        M_minus = M - rows[i].T @ rows[i]
+        exact = np.array([crit.value(M_minus + rows[c].T @ rows[c]) for c in range(len(rows))])
+        lower = scr.lower_bounds(i, value)
+        finite = np.isfinite(exact)
+        assert np.all(lower[finite] <= exact[finite] * (1 + 1e-12)), crit.name
+        out.append((exact, lower, value))
+    return out
+

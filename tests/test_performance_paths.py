@@ -7,12 +7,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from problems import brute_force, paper_pool, paper_scenario, random_rows, random_test_rows
+from problems import brute_force, paper_pool, paper_scenario, random_rows, random_test_rows, screen_swaps
 from threadpoolctl import threadpool_limits
 
 from robocal.criteria import TestPose, TestPoseMean
 from robocal.planning import bound, screening
-from robocal.planning.exchange import exchange, greedy_start, information
+from robocal.planning.exchange import exchange, greedy_start
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -155,18 +155,9 @@ def test_mean_screen_values_and_first_bound(m, prefilter, monkeypatch):
     monkeypatch.setattr(screening, "BLOCK", 16)
     rows, G = random_rows(120, 3, 6, m), random_test_rows(10, 3, 6, m + 1)
     design = greedy_start(rows, m, np.random.default_rng(0))
-    M = information(rows, design)
     for crit in _mean_criteria(G):
-        scr = crit.screen(rows)
-        scr.refresh(M)
-        value = crit.value(M)
-        for i in design:
-            M_minus = M - rows[i].T @ rows[i]
-            exact = np.array([crit.value(M_minus + rows[c].T @ rows[c]) for c in range(len(rows))])
-            lb = scr.lower_bounds(i, value)
-            finite = np.isfinite(exact)
-            assert np.all(lb[finite] <= exact[finite] * (1 + 1e-12))
-            near = finite & ((exact < value) if prefilter else True)
+        for exact, lb, value in screen_swaps(crit, rows, design):
+            near = np.isfinite(exact) & ((exact < value) if prefilter else True)
             np.testing.assert_allclose(lb[near], exact[near], rtol=5e-8)  # the 1e-8 margin
 
 

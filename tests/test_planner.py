@@ -11,7 +11,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 import scipy.optimize
-from problems import PAPER, brute_force, paper_pool, paper_scenario, random_rows, random_test_rows
+from problems import (
+    PAPER,
+    brute_force,
+    paper_pool,
+    paper_scenario,
+    random_rows,
+    random_test_rows,
+    screen_swaps,
+)
 from threadpoolctl import threadpool_limits
 
 import robocal
@@ -612,18 +620,10 @@ def test_screen_bounds_every_swap_from_below(m):
     design without experiment i is singular (m r = p for m = 2)."""
     rows, G = random_rows(40, 3, 6, 11), random_test_rows(12, 3, 6, 12)
     design = greedy_start(rows, m, np.random.default_rng(0))
-    M = information(rows, design)
     for crit in _screen_criteria(G):
-        scr = crit.screen(rows)
-        scr.refresh(M)
-        value = crit.value(M)
-        for i in design:
-            M_minus = M - rows[i].T @ rows[i]
-            exact = np.array([crit.value(M_minus + rows[c].T @ rows[c]) for c in range(len(rows))])
-            lb = scr.lower_bounds(i, value)
-            finite = np.isfinite(exact)
-            assert np.all(lb[finite] <= exact[finite] * (1 + 1e-12))
+        for exact, lb, _ in screen_swaps(crit, rows, design):
             if crit.name == "test-pose-mean":
+                finite = np.isfinite(exact)
                 np.testing.assert_allclose(lb[finite], exact[finite], rtol=1e-6)
 
 
