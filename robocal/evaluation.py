@@ -70,14 +70,25 @@ class Evaluation:
     unmodelled_rms_error: np.ndarray | None = None
     unmodelled_error: float = 0.0
     accuracy_floor: float = 0.0
+    _quantiles: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def quantile_error(self, level: float = 0.95) -> np.ndarray:
         """The ``level`` quantile of the position error norm at each test pose, (s,) m: the
         radius the working point's error stays within with that probability, exact for the
-        predicted Gaussian error (:mod:`robocal.quantile`)."""
-        from .quantile import error_norm_quantile
+        predicted Gaussian error (:mod:`robocal.quantile`). Computed once per level (the plan
+        file and the printed summary both ask), on one BLAS thread so that its bits do not
+        depend on the machine's core count; a read-only array."""
+        level = float(level)
+        if level not in self._quantiles:
+            from threadpoolctl import threadpool_limits
 
-        return np.atleast_1d(error_norm_quantile(self.covariance, level))
+            from .quantile import error_norm_quantile
+
+            with threadpool_limits(limits=1, user_api="blas"):
+                q = np.atleast_1d(error_norm_quantile(self.covariance, level))
+            q.flags.writeable = False
+            self._quantiles[level] = q
+        return self._quantiles[level]
 
 
 def experiment_rows(model: IdentificationModel, q, wrench_world) -> np.ndarray:
