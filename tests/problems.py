@@ -102,3 +102,16 @@ def screen_swaps(crit, rows: np.ndarray, design) -> list:
         out.append((exact, lower, value))
     return out
 
+
+def assert_screened_exchange_is_the_full_one(rows: np.ndarray, criteria, m: int) -> None:
+    """For each criterion: the screened exchange (one and three threads) gives the design and
+    value of the exchange that evaluates every candidate, from the same greedy start."""
+    from robocal.planning.exchange import exchange, greedy_start
+
+    for crit in criteria:
+        start = greedy_start(rows, m, np.random.default_rng(m))
+        full = exchange(rows, crit, start, screen=False)
+        for workers in (1, 3):
+            fast = exchange(rows, crit, start, workers=workers)
+            assert fast.design == full.design and fast.value == full.value, (crit.name, workers)
+

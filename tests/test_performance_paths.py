@@ -7,7 +7,15 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from problems import brute_force, paper_pool, paper_scenario, random_rows, random_test_rows, screen_swaps
+from problems import (
+    assert_screened_exchange_is_the_full_one,
+    brute_force,
+    paper_pool,
+    paper_scenario,
+    random_rows,
+    random_test_rows,
+    screen_swaps,
+)
 from threadpoolctl import threadpool_limits
 
 from robocal.criteria import TestPose, TestPoseMean
@@ -167,12 +175,7 @@ def test_mean_screen_with_first_bound_gives_the_full_exchange(m, monkeypatch):
     monkeypatch.setattr(screening, "MEAN_PREFILTER_POOL", 0)
     monkeypatch.setattr(screening, "BLOCK", 32)
     rows, G = random_rows(250, 3, 6, 20 + m), random_test_rows(15, 3, 6, 21 + m)
-    for crit in _mean_criteria(G):
-        start = greedy_start(rows, m, np.random.default_rng(m))
-        full = exchange(rows, crit, start, screen=False)
-        for workers in (1, 3):
-            fast = exchange(rows, crit, start, workers=workers)
-            assert fast.design == full.design and fast.value == full.value
+    assert_screened_exchange_is_the_full_one(rows, _mean_criteria(G), m)
 
 
 # -- refinement rows ------------------------------------------------------------------------------

@@ -13,6 +13,7 @@ import pytest
 import scipy.optimize
 from problems import (
     PAPER,
+    assert_screened_exchange_is_the_full_one,
     brute_force,
     paper_pool,
     paper_scenario,
@@ -637,12 +638,7 @@ def test_screened_exchange_is_the_full_exchange(m):
     old = screening.BLOCK
     screening.BLOCK = 64  # several blocks
     try:
-        for crit in _screen_criteria(G):
-            start = greedy_start(rows, m, np.random.default_rng(m))
-            full = exchange(rows, crit, start, screen=False)
-            for workers in (1, 3):
-                fast = exchange(rows, crit, start, workers=workers)
-                assert fast.design == full.design and fast.value == full.value
+        assert_screened_exchange_is_the_full_one(rows, _screen_criteria(G), m)
     finally:
         screening.BLOCK = old
 
