@@ -198,30 +198,39 @@ def _better(value: float, best: float) -> bool:
     return value < best and (np.isfinite(value) or not np.isfinite(best))
 
 
+def _subset_informations(flat: np.ndarray, p: int, subsets: np.ndarray,
+                         M0: np.ndarray | None = None) -> np.ndarray:
+    """``M0 + sum of the candidates' information matrices`` (k, p, p) for each row of
+    ``subsets`` (k, j) of candidate indices, from ``flat`` (N, p * p): one GEMM for them all."""
+    indicator = np.zeros((len(subsets), len(flat)))
+    np.put_along_axis(indicator, subsets, 1.0, axis=1)
+    Ms = (indicator @ flat).reshape(-1, p, p)
+    return Ms if M0 is None else M0[None] + Ms
+
+
+def _identified_values(criteria, Ms: np.ndarray) -> np.ndarray:
+    """Values (len(criteria), k) of each criterion at each of ``Ms`` (k, p, p), inf where a
+    design does not identify every parameter: one batched eigendecomposition serves them all
+    (the identifiability check and the criteria's batched values)."""
+    out = np.full((len(criteria), len(Ms)), np.inf)
+    ok, w = batched_identified(Ms)
+    if np.any(ok):
+        for k, criterion in enumerate(criteria):
+            out[k, ok] = criterion._values(Ms[ok], w[ok])
+    return out
+
+
 def _batch_values(criterion: Criterion, info: np.ndarray, M0: np.ndarray, subsets: np.ndarray
                   ) -> np.ndarray:
     """Values of ``M0 + sum of info[c]`` for each row of ``subsets`` (k, j) of candidate indices,
-    by one batched eigendecomposition per chunk (the identifiability check) and the criterion's
-    batched values; inf where a design does not identify every parameter."""
-    return _batch_values_many((criterion,), info, M0, subsets)[0]
-
-
-def _batch_values_many(criteria, info: np.ndarray, M0: np.ndarray, subsets: np.ndarray
-                       ) -> np.ndarray:
-    """:func:`_batch_values` of several criteria (len(criteria), k): one GEMM and one batched
-    eigendecomposition per chunk serve them all."""
-    out = np.full((len(criteria), len(subsets)), np.inf)
+    in chunks of ``BATCH`` (:func:`_subset_informations`, :func:`_identified_values`); inf where a
+    design does not identify every parameter."""
+    out = np.full(len(subsets), np.inf)
     N, p = len(info), len(M0)
     flat = info.reshape(N, p * p)
     for a in range(0, len(subsets), BATCH):
-        chunk = subsets[a : a + BATCH]
-        indicator = np.zeros((len(chunk), N))
-        np.put_along_axis(indicator, chunk, 1.0, axis=1)
-        Ms = M0[None] + (indicator @ flat).reshape(-1, p, p)  # one GEMM for the whole chunk
-        ok, w = batched_identified(Ms)
-        if np.any(ok):
-            for k, criterion in enumerate(criteria):
-                out[k, a : a + BATCH][ok] = criterion._values(Ms[ok], w[ok])
+        Ms = _subset_informations(flat, p, subsets[a : a + BATCH], M0)
+        out[a : a + BATCH] = _identified_values((criterion,), Ms)[0]
     return out
 
 
@@ -306,21 +315,15 @@ def exhaustive_searches(rows: np.ndarray, criteria, m: int) -> list[ExactResult]
         chunk = np.array(list(itertools.islice(it, BATCH)), dtype=np.intp)
         if len(chunk) == 0:
             break
-        indicator = np.zeros((len(chunk), N))
-        np.put_along_axis(indicator, chunk, 1.0, axis=1)
-        Ms = (indicator @ flat).reshape(-1, p, p)  # one GEMM for the whole chunk
+        Ms = _subset_informations(flat, p, chunk)
         for k, criterion in enumerate(criteria):
             if fast[k]:
                 best_value[k], j = _certified_best(criterion, Ms, best_value[k])
                 if j >= 0:
                     best_design[k] = tuple(int(x) for x in chunk[j])
         if slow:
-            ok, w = batched_identified(Ms)
-            if not np.any(ok):
-                continue
-            for k in slow:
-                vals = np.full(len(chunk), np.inf)
-                vals[ok] = criteria[k]._values(Ms[ok], w[ok])
+            values = _identified_values([criteria[k] for k in slow], Ms)
+            for k, vals in zip(slow, values):
                 c = int(np.argmin(vals))
                 if _better(float(vals[c]), best_value[k]):
                     best_value[k], best_design[k] = float(vals[c]), tuple(int(x) for x in chunk[c])
@@ -371,9 +374,7 @@ def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=N
             subsets = _combinations(free, k)
             leaves += len(subsets)
             if _monotone(criterion):  # certified lower bounds, exact values where they help
-                indicator = np.zeros((len(subsets), N))
-                np.put_along_axis(indicator, subsets, 1.0, axis=1)
-                Ms = M[None] + (indicator @ info.reshape(N, p * p)).reshape(-1, p, p)
+                Ms = _subset_informations(info.reshape(N, p * p), p, subsets, M)
                 value, c = _certified_best(criterion, Ms, best_value)
             else:
                 vals = _batch_values(criterion, info, M, subsets)
@@ -473,12 +474,11 @@ def exact_seconds(pool_size: int, m: int, parameters: int, criterion: Criterion)
     if m > pool_size:
         return 0.0
     count = subset_count(pool_size, m)
+    fixed, cubic = ENUMERATION_SECONDS_PER_SUBSET
+    scale = (parameters / 33) ** 3
     if count <= EXHAUSTIVE_MAX_SUBSETS:
-        fixed, cubic = ENUMERATION_SECONDS_PER_SUBSET
-        return count * (fixed + cubic * (parameters / 33) ** 3)
+        return count * (fixed + cubic * scale)
     if has_bound(criterion) and pool_size <= BRANCH_MAX_POOL:
-        fixed, cubic = ENUMERATION_SECONDS_PER_SUBSET
-        scale = (parameters / 33) ** 3
         return (BRANCH_MAX_SUBSETS * (fixed + cubic * scale)
                 + BRANCH_MAX_NODES * BRANCH_SECONDS_PER_NODE * scale)
     return 0.0
