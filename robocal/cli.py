@@ -16,6 +16,7 @@ import numpy as np
 
 from ._version import __version__
 from .cli_types import jobs as jobs_argument
+from .cli_types import real_number
 from .criteria import CRITERIA
 from .errors import RobocalError
 
@@ -102,15 +103,8 @@ def _plan_for_target(scenario, target: float, out: Path, quiet: bool = False, jo
     return search.plan, written
 
 
-def _target_error(value: str) -> float:
-    try:
-        x = float(value)
-    except ValueError:
-        x = float("nan")
-    if not 0 < x < 1:
-        raise argparse.ArgumentTypeError(f"--target-error takes metres, a number between 0 and 1 "
-                                         f"(2e-5 for 0.02 mm), got {value!r}")
-    return x
+_target_error = real_number(lambda x: 0 < x < 1, "--target-error takes metres, a number between 0 "
+                            "and 1 (2e-5 for 0.02 mm), got {value}")
 
 
 def _one_blas_thread() -> None:
@@ -374,7 +368,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     p.add_argument("-j", "--jobs", type=jobs_argument, default=1, metavar="N",
                    help="run the exchange starts in N processes")
-    p.add_argument("--target-error", type=_target_error, metavar="METRES",
+    p.add_argument("--target-error", type=_target_error, metavar="M",
                    help="compare the fewest experiments each criterion needs to reach this max RMS "
                         "error (m; default: [calibration] target_rms_error, if the scenario has it)")
     p.set_defaults(func=cmd_compare)

@@ -20,15 +20,25 @@ def positive_int(value: str) -> int:
     return n
 
 
-def positive_float(value: str) -> float:
-    """A finite number > 0."""
-    try:
-        x = float(value)
-    except ValueError:
-        x = math.nan
-    if not (math.isfinite(x) and x > 0):
-        raise argparse.ArgumentTypeError(f"takes a number > 0, got {value!r}")
-    return x
+def real_number(accept, message: str):
+    """An argument type: a finite number for which ``accept(x)`` holds, else
+    ``message.format(value=repr(value))`` (e.g. ``"--dwell takes seconds in [0, 3600], got
+    {value}"``)."""
+
+    def parse(value: str) -> float:
+        try:
+            x = float(value)
+        except ValueError:
+            x = math.nan
+        if not (math.isfinite(x) and accept(x)):
+            raise argparse.ArgumentTypeError(message.format(value=repr(value)))
+        return x
+
+    return parse
+
+
+positive_float = real_number(lambda x: x > 0, "takes a number > 0, got {value}")
+"""A finite number > 0."""
 
 
 def jobs(value: str) -> int:

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 from pathlib import Path
 
 import numpy as np
 
 from .._version import __version__
+from ..cli_types import real_number
 from ..errors import InvalidInput, RobocalError, ScenarioError
 from ..files import write_atomic
 from .controller import controller_for
@@ -27,25 +27,8 @@ from .order import HOME, Leg, OrderResult, default_home, fixed_order, order_from
 from .sequence import build_program
 from .transitions import DEFAULT_RESOLUTION, feasibility_from_constraints
 
-
-def _seconds(value: str) -> float:
-    try:
-        x = float(value)
-    except ValueError:
-        x = math.nan
-    if not (math.isfinite(x) and 0 <= x <= 3600):
-        raise argparse.ArgumentTypeError(f"--dwell takes seconds in [0, 3600], got {value!r}")
-    return x
-
-
-def _percent(value: str) -> float:
-    try:
-        x = float(value)
-    except ValueError:
-        x = math.nan
-    if not (math.isfinite(x) and 0 < x <= 100):
-        raise argparse.ArgumentTypeError(f"--speed takes a percentage in (0, 100], got {value!r}")
-    return x
+_seconds = real_number(lambda x: 0 <= x <= 3600, "--dwell takes seconds in [0, 3600], got {value}")
+_percent = real_number(lambda x: 0 < x <= 100, "--speed takes a percentage in (0, 100], got {value}")
 
 
 def add_parser(subparsers) -> argparse.ArgumentParser:
