@@ -71,7 +71,6 @@ def run_chunks(setup, chunks, executor=None, report=None) -> list:
             done += len(chunk)
             report(done, total)
         return out
-    parts: list = [None] * len(chunks)
     if is_dask_client(executor):
         from distributed import as_completed
 
@@ -80,28 +79,27 @@ def run_chunks(setup, chunks, executor=None, report=None) -> list:
         remote = executor.scatter(setup, broadcast=True, hash=False)
         futures = [executor.submit(run_trials_on_worker, remote, list(c), pure=False)
                    for c in chunks]
-        index = {f.key: k for k, f in enumerate(futures)}
-        try:
-            for fut in as_completed(futures):
-                k = index[fut.key]
-                parts[k] = fut.result()
-                done += len(chunks[k])
-                report(done, total)
-        finally:
+
+        def cancel():
             executor.cancel(futures + [remote])
     else:
         from concurrent.futures import as_completed
 
-        futures = {executor.submit(run_trials, setup, list(c)): k for k, c in enumerate(chunks)}
-        try:
-            for fut in as_completed(futures):
-                k = futures[fut]
-                parts[k] = fut.result()
-                done += len(chunks[k])
-                report(done, total)
-        finally:
+        futures = [executor.submit(run_trials, setup, list(c)) for c in chunks]
+
+        def cancel():
             for fut in futures:
                 fut.cancel()
+    index = {id(fut): k for k, fut in enumerate(futures)}
+    parts: list = [None] * len(chunks)
+    try:
+        for fut in as_completed(futures):
+            k = index[id(fut)]
+            parts[k] = fut.result()
+            done += len(chunks[k])
+            report(done, total)
+    finally:
+        cancel()
     return [r for part in parts for r in part]
 
 
