@@ -220,8 +220,12 @@ class CertificateScreen:
         return float(np.sort(np.partition(q, self.N - m)[self.N - m :]).sum())
 
 
+TIME_LIMIT = 60.0
+"""Seconds after which :func:`relaxation_bound` stops by default (its bound stays valid)."""
+
+
 def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations: int = 3000,
-                     tolerance: float = 1e-3, time_limit: float = 60.0,
+                     tolerance: float = 1e-3, time_limit: float = TIME_LIMIT,
                      should_stop=lambda: False, workers: int = 1,
                      screen: bool | None = None) -> RelaxationBound:
     """Lower bound of min over m-subsets of the pool of max_j trace(G_j M^-1 G_j^T).

@@ -45,8 +45,8 @@
     p^2 fitted at s = 200 alone), the exchange ``(1.2e-5 + 6e-6 p) s`` per start, the joint
     refinement's epigraph (one constraint per test pose) ``(5e-7 + 2.9e-7 V) s`` per iteration;
   - evaluate: the plan's evaluation at the test poses (``3e-5 s``) and its error quantiles,
-    which ``robocal plan`` computes twice (plan file and summary, :data:`QUANTILE_PASSES`):
-    ``1.8e-3 s`` each.
+    ``1.8e-3 s`` (:data:`QUANTILE_PASSES`: computed once per plan, the plan file and the
+    summary share them; the table below was measured when they were computed twice).
 
   Not in the estimate: loading the scenario, where a path's nodes are solved by inverse
   kinematics before the estimate can run (0.45 ms per node measured on the 2R arm, 0.9 ms on
@@ -80,9 +80,9 @@
   20 000  32/29       9.1/8.4     131/121     73/47       244/206     1 338/881 MB
   ======  ==========  ==========  ==========  ==========  ==========  ============
 
-  100 000 nodes on the 2R arm (``robocal plan``): estimated 1.16 GB and 7.6 min, measured 918
-  MB and 345 s of CPU time including the 45 s load (before the quantiles were computed in
-  blocks: more than 20 GB, killed).
+  100 000 nodes on the 2R arm (``robocal plan``, two quantile passes): estimated 1.16 GB and
+  7.6 min, measured 918 MB and 345 s of CPU time including the 45 s load (before the quantiles
+  were computed in blocks: more than 20 GB, killed).
 
 :func:`check_budget` refuses (:class:`~robocal.errors.InvalidInput`), naming the scenario key to
 lower (the path's nodes or spacing when the test poses take most of the memory or of the
@@ -96,6 +96,8 @@ import math
 import os
 from dataclasses import dataclass, field
 
+from .bound import TIME_LIMIT
+
 MAX_SECONDS = 24 * 3600.0
 """Estimated planning times above this (a day) are refused as absurd."""
 OVERHEAD_BYTES = 200 * 2**20
@@ -104,8 +106,8 @@ SWEEPS_PER_START = 8
 """Exchange sweeps a start typically runs (surrogate and criterion; measured 4 to 8)."""
 BOUND_ITERATIONS = (1500, 800)
 """Iterations the bound typically runs to its tolerance: pools without loads, with loads."""
-BOUND_TIME_LIMIT = 60.0
-"""The bound's time limit, s (:func:`robocal.planning.bound.relaxation_bound`)."""
+BOUND_TIME_LIMIT = TIME_LIMIT
+"""The bound's time limit, s (:data:`robocal.planning.bound.TIME_LIMIT`)."""
 REFINE_ITERATIONS = 100
 """SLSQP iterations of the joint refinement (its cap, which it usually reaches)."""
 
@@ -129,13 +131,11 @@ _EXCHANGE_PER_TEST_POSE = (1.2e-5, 6e-6)  # per start and test pose: 1, p
 _REFINE_PER_ITERATION_TEST_POSE = (5e-7, 2.9e-7)  # joint, per iteration and test pose: 1, V
 _EVALUATE_PER_TEST_POSE = 3e-5  # the plan's evaluation (covariance at each test pose)
 _QUANTILE_PER_TEST_POSE = 1.8e-3  # one error quantile per test pose (robocal.quantile)
-QUANTILE_PASSES = 2
-"""Times ``robocal plan`` computes the quantiles at every test pose: the plan file, the summary."""
+QUANTILE_PASSES = 1
+"""Times ``robocal plan`` computes the quantiles at every test pose (``Evaluation.quantile_error``
+keeps them: the plan file and the summary share one pass)."""
 TEST_ROWS_PER_POSE = 3
 """Rows r0 of a test pose's error (its position at the tool point)."""
-IK_SECONDS_PER_NODE = 5e-4
-"""Inverse kinematics of a test path's node at scenario load (before :func:`estimate` can run;
-for the message that names ``[test_path] nodes``, not part of the estimate)."""
 
 
 @dataclass(frozen=True)
@@ -274,6 +274,11 @@ def _uses_test_poses(criterion) -> bool:
     return isinstance(criterion, TestRowsCriterion)
 
 
+def _variables_per_experiment(model, options) -> int:
+    """Refined variables of one experiment: its joints, and its force with a free load."""
+    return model.robot.dof + (3 if model.uses_wrench and options.loads is None else 0)
+
+
 def memory_of_test_poses(problem, options, s: int | None = None) -> float:
     """Memory that grows with the s test poses, bytes: their rows (s r0 p, twice) and the bound's
     (s p^2), plus the largest of the arrays the stages hold one at a time: the exchange's product
@@ -287,7 +292,7 @@ def memory_of_test_poses(problem, options, s: int | None = None) -> float:
     s = len(problem.test_q) if s is None else int(s)
     r0 = TEST_ROWS_PER_POSE
     r, p = int(model.rows_per_experiment), len(model.parameter_names)
-    nv = model.robot.dof + (3 if model.uses_wrench and options.loads is None else 0)
+    nv = _variables_per_experiment(model, options)
     tests = _uses_test_poses(options.criterion)
     exchange = 2 * SUB_BLOCK * r * r0 * s if tests else 0
     refine = 3 * int(options.experiments) * nv * r * r0 * s if tests and options.refine else 0
@@ -329,7 +334,7 @@ def _refine_seconds(problem, options, s: int) -> float:
     from . import refine_blocks
 
     model, m = problem.model, int(options.experiments)
-    nv = model.robot.dof + (3 if model.uses_wrench and options.loads is None else 0)
+    nv = _variables_per_experiment(model, options)
     V = m * nv
     if (V > refine_blocks.JOINT_VARIABLES and options.loads is None
             and problem.line_of_sight is None):
