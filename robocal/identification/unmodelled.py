@@ -158,15 +158,15 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     M0 = Jw.T @ (D0[:, None] * Jw)
     Mb = Sg.T @ Sg
     a, b = _expected_squares(Jw, C, D0, pos, group, Sg)
-    experiment = np.repeat(np.array(table.experiment, dtype=object), rows)
+    entry_exp = np.array(table.experiment, dtype=object)  # each entry's experiment
+    experiment = np.repeat(entry_exp, rows)  # each row's
     ids = table.experiments
     Y = np.array([np.sum((fw**2 - a)[pos & (experiment == x)]) for x in ids]) * sigma**2
     B = np.array([np.sum(b[pos & (experiment == x)]) for x in ids])
     g = g_ref = None
     if workspace and len(ids) >= 4:
         robot = R.model.robot
-        first = [int(np.flatnonzero(np.array(table.experiment, dtype=object) == x)[0])
-                 for x in ids]
+        first = [int(np.flatnonzero(entry_exp == x)[0]) for x in ids]
         g = sensitivity(robot, table.q[first])
         g_ref = float(np.mean(sensitivity(
             robot, robot.random_configurations(REFERENCE_POSES, np.random.default_rng(0)))))
@@ -187,7 +187,6 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     if cv_errors is not None:
         u2_fold = max(u2_plain, 0.0) / sigma**2  # d at these poses drives the folds' error
         rest, keep, start = [], [], 0
-        entry_exp = np.array(table.experiment, dtype=object)
         for x in ids:
             entries = np.flatnonzero(entry_exp == x)
             err = cv_errors[start : start + len(entries)]
