@@ -11,6 +11,7 @@ Each builder is seeded and returns plain arrays, so tests can recompute every va
 
 from __future__ import annotations
 
+import io
 import itertools
 from pathlib import Path
 
@@ -114,4 +115,11 @@ def assert_screened_exchange_is_the_full_one(rows: np.ndarray, criteria, m: int)
         for workers in (1, 3):
             fast = exchange(rows, crit, start, workers=workers)
             assert fast.design == full.design and fast.value == full.value, (crit.name, workers)
+
+
+class TtyBuffer(io.StringIO):
+    """A text buffer that says it is a terminal (the progress bars draw only on one)."""
+
+    def isatty(self):
+        return True
 

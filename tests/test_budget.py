@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from problems import TtyBuffer
 
 from robocal.criteria.test_pose import SUB_BLOCK
 from robocal.errors import InvalidInput
@@ -237,13 +238,8 @@ def test_available_memory_is_positive():
     assert available_memory() is None or available_memory() > 0
 
 
-class _Tty(io.StringIO):
-    def isatty(self):
-        return True
-
-
 def test_progress_shows_the_running_stage_with_the_estimate():
-    out = _Tty()
+    out = TtyBuffer()
     bars = StageProgress({"pool": 30.0, "exchange": 50.0}, stream=out)
     time.sleep(0.7)  # the heartbeat refreshes the pool bar, which gets no report
     bars("exchange", 1, 3)

@@ -4,12 +4,11 @@ unchanged by reporting, interrupts from inside a stage, and the bar's text."""
 
 from __future__ import annotations
 
-import io
 from dataclasses import replace
 
 import numpy as np
 import pytest
-from problems import paper_scenario
+from problems import TtyBuffer, paper_scenario
 
 from robocal import progress as progress_module
 from robocal.plan_file import dumps_plan, plan_to_dict
@@ -120,13 +119,8 @@ def test_work_describes_itself():
     assert Work("iteration", 7).describe() == "iteration 7"
 
 
-class _Tty(io.StringIO):
-    def isatty(self):
-        return True
-
-
 def test_the_bar_shows_the_count_the_fraction_and_the_estimate():
-    out = _Tty()
+    out = TtyBuffer()
     bars = StageProgress({"bound": 40.0, "exchange": 5.0}, stream=out)
     bars("bound", 0, 1, Work("iteration", 750, 3000, upper=True))
     assert bars.bars["bound"].n == 750 and bars.bars["bound"].total == 3000  # real fraction
