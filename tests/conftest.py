@@ -6,7 +6,6 @@ import contextlib
 import hashlib
 import io
 import os
-import signal
 import sys
 import warnings
 from pathlib import Path
@@ -18,17 +17,16 @@ from robocal._cpus import cap_blas_threads
 # One BLAS thread for the suite and the processes it starts (before numpy loads): its matrices are
 # small, and a CI machine may report far more cores than it grants (robocal._cpus).
 cap_blas_threads(1)
-import robocal  # noqa: E402
-from robocal import _launch  # noqa: E402
-
 if "numpy" in sys.modules:  # a plugin loaded numpy first: limit its pools now
     from threadpoolctl import threadpool_limits
 
     _BLAS_LIMIT = threadpool_limits(limits=1, user_api="blas")
+from problems import launcher_restored  # noqa: E402
+
+import robocal  # noqa: E402
+from robocal import _launch  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-_SIGNALS = tuple(getattr(signal, name) for name in ("SIGINT", "SIGTERM", "SIGHUP")
-                 if hasattr(signal, name))
 # the warning filters of a fresh ``python -m robocal`` process (Python's defaults, no -W option)
 _FRESH_FILTERS = [("default", None, DeprecationWarning, "__main__", 0),
                   ("ignore", None, DeprecationWarning, None, 0),
@@ -58,21 +56,17 @@ def run_robocal(args, inputs=(), cwd=ROOT) -> tuple[int, str, str]:
     """
     argv = [str(a) for a in args]
     before = digest(inputs)
-    handlers = {s: signal.getsignal(s) for s in _SIGNALS}
     out, err = io.StringIO(), io.StringIO()
     here = os.getcwd()
     os.chdir(cwd)
     try:
-        with warnings.catch_warnings(), contextlib.redirect_stdout(out), \
+        with launcher_restored(), warnings.catch_warnings(), contextlib.redirect_stdout(out), \
                 contextlib.redirect_stderr(err):
             warnings.filters[:] = _FRESH_FILTERS
             warnings.showwarning = _show_on_stderr
             status = _launch.main(argv)
     finally:
         os.chdir(here)
-        for s, handler in handlers.items():
-            signal.signal(s, handler)
-        _launch._state.update(phase="import", signalled=0)
     out, err = out.getvalue(), err.getvalue()
     assert status in (0, 1, 2, 130), (argv, status, err)
     assert "Traceback" not in err, (argv, err)

@@ -11,8 +11,10 @@ Each builder is seeded and returns plain arrays, so tests can recompute every va
 
 from __future__ import annotations
 
+import contextlib
 import io
 import itertools
+import signal
 from pathlib import Path
 
 import numpy as np
@@ -122,4 +124,21 @@ class TtyBuffer(io.StringIO):
 
     def isatty(self):
         return True
+
+
+@contextlib.contextmanager
+def launcher_restored():
+    """Run in-process calls of the launcher (:func:`robocal._launch.main`), then give the caller
+    its own SIGINT/SIGTERM/SIGHUP handlers back and reset the launcher's state."""
+    from robocal import _launch
+
+    names = ("SIGINT", "SIGTERM", "SIGHUP")
+    handlers = {s: signal.getsignal(s) for s in (getattr(signal, n) for n in names
+                                                 if hasattr(signal, n))}
+    try:
+        yield
+    finally:
+        for s, handler in handlers.items():
+            signal.signal(s, handler)
+        _launch._state.update(phase="import", signalled=0)
 

@@ -25,6 +25,7 @@ import pytest
 from conftest import digest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from problems import launcher_restored
 
 import robocal
 from robocal import _launch
@@ -64,11 +65,8 @@ def run_cli(cli, *calls):
 @pytest.fixture(autouse=True)
 def _restore_signal_handlers():
     """In-process calls of the launcher install its handlers: give pytest its own back."""
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)}
-    yield
-    for s, handler in saved.items():
-        signal.signal(s, handler)
-    _launch._state.update(phase="import", signalled=0)
+    with launcher_restored():
+        yield
 
 
 # -- robots and URDFs ---------------------------------------------------------------------------
