@@ -47,31 +47,37 @@ def oracle_floor(model, reference, sources, seed: int, sigma: float) -> float:
 
 
 def one_seed(model, reference, sources, seed: int, poses: int, test_poses: int, sigma: float,
-             oracle: bool) -> dict:
+             oracle: bool = False, workspaces=(True, False)) -> dict:
+    """One drawn robot: u and f estimated by identify from a calibration of ``poses`` random
+    poses (with and without the workspace reference, as ``workspaces`` asks), the next
+    calibration (other poses) predicted at ``test_poses`` held-out poses against its realised
+    RMS error: ``ratio`` and ``noise_ratio`` (the prediction without the terms) per choice."""
     robot = model.robot
     truth = draw_truth(reference, sources, seed, 0)
     q1 = robot.random_configurations(poses, np.random.default_rng([seed, 1]))
     table = simulate_measurements(truth, q1, zeros(q1), sigma, np.random.default_rng([seed, 2]))
     est = {w: identify(model, table, sigma, workspace_reference=w).unmodelled
-           for w in (True, False)}
+           for w in workspaces}
     q2 = robot.random_configurations(poses, np.random.default_rng([seed, 3]))
     tq = robot.random_configurations(test_poses, np.random.default_rng([seed, 4]))
     after = run_trial(TrialSetup(model, reference, sources, q2, zeros(q2), tq, zeros(tq), sigma,
                                  None, 1, seed), 0).after
     realised = float(np.sqrt(np.mean(np.sum(after**2, axis=1))))
 
-    def predicted(u, f):
+    def predicted(u, f):  # the RMS predicted in all, and with the tracker's noise alone
         ev = robocal.evaluate(model, q2, zeros(q2), tq, zeros(tq), sigma, unmodelled_error=u,
                               accuracy_floor=f)
-        return float(np.sqrt(np.mean(ev.rms_error**2)))
+        return (float(np.sqrt(np.mean(ev.rms_error**2))),
+                float(np.sqrt(np.mean(ev.noise_rms_error**2))))
 
+    parts = {w: predicted(e.unmodelled_error, e.accuracy_floor) for w, e in est.items()}
     out = {"seed": seed, "realised": realised, "est": est,
-           "ratio": {w: predicted(e.unmodelled_error, e.accuracy_floor) / realised
-                     for w, e in est.items()}}
+           "ratio": {w: total / realised for w, (total, _) in parts.items()},
+           "noise_ratio": {w: noise / realised for w, (_, noise) in parts.items()}}
     if oracle:
         f2 = oracle_floor(model, reference, sources, seed, sigma)
         out["oracle_floor"] = np.sqrt(f2)
-        out["ratio"]["oracle"] = predicted(np.sqrt(f2 / 3), np.sqrt(f2)) / realised
+        out["ratio"]["oracle"] = predicted(np.sqrt(f2 / 3), np.sqrt(f2))[0] / realised
     return out
 
 

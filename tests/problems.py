@@ -12,9 +12,11 @@ Each builder is seeded and returns plain arrays, so tests can recompute every va
 from __future__ import annotations
 
 import contextlib
+import importlib.util
 import io
 import itertools
 import signal
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -141,4 +143,17 @@ def launcher_restored():
         for s, handler in handlers.items():
             signal.signal(s, handler)
         _launch._state.update(phase="import", signalled=0)
+
+
+def load_script(name: str):
+    """The module of ``scripts/NAME.py`` (a benchmark whose problems or experiment a test
+    shares), imported once."""
+    if name in sys.modules:
+        return sys.modules[name]
+    path = Path(__file__).resolve().parents[1] / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[name] = module  # its dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
 

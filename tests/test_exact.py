@@ -4,14 +4,12 @@ of the exact search, and the batteries of random small problems (planar; 6-axis 
 combined, from scripts/bench_exact.py) on which the exchange must find the optimum in >= 95 % of
 cases."""
 
-import importlib.util
 import itertools
 import math
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+from problems import load_script
 
 import robocal
 from robocal.criteria import CRITERIA, get_criterion
@@ -22,16 +20,6 @@ from robocal.planning import exact
 from robocal.planning.candidates import build_pool
 
 TOOL_POINTS = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]
-BENCH = Path(__file__).resolve().parent.parent / "scripts" / "bench_exact.py"
-
-
-def bench_module():
-    """scripts/bench_exact.py, whose random 6-axis problems the battery test draws."""
-    spec = importlib.util.spec_from_file_location("bench_exact", BENCH)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules.setdefault(spec.name, module)  # its dataclass looks its module up there
-    spec.loader.exec_module(module)
-    return module
 
 
 @pytest.fixture(scope="module")
@@ -202,7 +190,7 @@ def test_battery_6_axis_exchange_finds_the_exhaustive_optimum():
     criterion: the planner's exchange alone (``exact=False``; on these pools the planner itself
     enumerates) against the exhaustive optimum over designs that identify every parameter. The
     larger battery is ``scripts/bench_exact.py``."""
-    bench = bench_module()
+    bench = load_script("bench_exact")
     rng = np.random.default_rng(2024)
     hits = total = 0
     misses = []

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import tomllib
+from problems import load_script
 
 import robocal
 from robocal.errors import RobocalError
@@ -19,7 +20,6 @@ from robocal.models import build_model
 from robocal.registry import _load_shipped
 from robocal.scenario import scenario_from_dict
 from robocal.simulation.source import get_source
-from robocal.simulation.trial import TrialSetup, run_trial
 from robocal.simulation.truth import draw_truth, reference_model
 
 SIGMA = 2e-5
@@ -158,27 +158,17 @@ def test_next_calibration_predicted_within_25_percent(robot_name, seeds, within)
     next calibration realised 198 um where this robot's calibrations give 150-175 um) and seed
     7 (0.75; the first calibration's poses under-represent the sag). With 93 % (90 %) per seed,
     8 of 10 (4 of 5) or more happen with probability 0.97 (0.92)."""
+    bench = load_script("bench_unmodelled")  # the experiment its figures were measured with
     robot = robocal.load_robot(robot_name)
     model = build_model(robot, "geometric", get_measurement("position"), 0, 1.0)
     ref = reference_model(model)
-    sources = tuple(get_source(n) for n in ("placement", "tool_point", "link_sag",
-                                            "joint_periodic"))
+    sources = tuple(get_source(n) for n in bench.SOURCES)
     ratios, noise_only = [], []
     for seed in range(seeds):
-        truth = draw_truth(ref, sources, seed, 0)
-        q1 = robot.random_configurations(30, np.random.default_rng([seed, 1]))
-        table = simulate_measurements(truth, q1, zeros(q1), SIGMA, np.random.default_rng([seed, 2]))
-        est = identify(model, table, SIGMA).unmodelled
-        assert est.significant  # the data show errors the model lacks
-        q2 = robot.random_configurations(30, np.random.default_rng([seed, 3]))
-        tq = robot.random_configurations(200, np.random.default_rng([seed, 4]))
-        after = run_trial(TrialSetup(model, ref, sources, q2, zeros(q2), tq, zeros(tq), SIGMA,
-                                     None, 1, seed), 0).after
-        realised = np.sqrt(np.mean(np.sum(after**2, axis=1)))
-        ev = evaluate(model, q2, zeros(q2), tq, zeros(tq), SIGMA,
-                      unmodelled_error=est.unmodelled_error, accuracy_floor=est.accuracy_floor)
-        ratios.append(np.sqrt(np.mean(ev.rms_error**2)) / realised)
-        noise_only.append(np.sqrt(np.mean(ev.noise_rms_error**2)) / realised)
+        r = bench.one_seed(model, ref, sources, seed, 30, 200, SIGMA, workspaces=(True,))
+        assert r["est"][True].significant  # the data show errors the model lacks
+        ratios.append(r["ratio"][True])
+        noise_only.append(r["noise_ratio"][True])
     ratios = np.array(ratios)
     assert np.sum(np.abs(ratios - 1) <= 0.25) >= within, ratios.round(2)
     assert abs(np.mean(ratios) - 1) < 0.12, ratios.round(2)
