@@ -193,9 +193,12 @@ def _options(m: int, N: int, **kw) -> PlannerOptions:
                           force_directions=24, starts=2, **kw)
 
 
-def _stages(plan) -> str:
-    st = plan.diagnostics.stage_seconds
+def _stage_seconds_text(st: dict) -> str:
     return " + ".join(f"{k} {st[k]:.1f}" for k in ("pool", "bound", "exchange", "refine") if k in st)
+
+
+def _stages(plan) -> str:
+    return _stage_seconds_text(plan.diagnostics.stage_seconds)
 
 
 def _peak_mb() -> float:
@@ -235,8 +238,8 @@ def _baseline_record(baseline: str, N: int, m: int) -> dict:
 
 
 def _stage_text(rec: dict) -> str:
-    st = rec["stages"]
-    return " + ".join(f"{k} {st[k]:.1f}" for k in ("pool", "bound", "exchange", "refine") if k in st)
+    """:func:`_stages` of a plan record (:func:`_plan_record`)."""
+    return _stage_seconds_text(rec["stages"])
 
 
 def dense_sweep_share(N: int = 5000) -> tuple[float, float]:
