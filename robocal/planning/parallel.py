@@ -3,7 +3,12 @@
 The pool is split into fixed blocks [a, b) whose boundaries do not depend on the number of
 workers, and each block's numbers are computed by the same operations: results are identical
 for any ``workers``. numpy and the BLAS release the GIL in the products that dominate, so threads
-share one copy of the pool (no pickling). One shared executor per worker count.
+share one copy of the pool (no pickling). The calling thread works too: it and ``workers - 1``
+helpers take the next block not yet taken, and the call returns as soon as every block is done,
+without waiting for a helper that never got a core (a map of the bound or of the screened
+exchange is a few ms; handing each block to the pool and waiting for it lost the second core to
+hand-offs, and on a loaded machine to the helper's wait for a core). One shared executor per
+worker count.
 """
 
 from __future__ import annotations
@@ -25,12 +30,53 @@ def _executor(workers: int) -> ThreadPoolExecutor:
         return _POOLS[workers]
 
 
+class _Blocks:
+    """The blocks of one map, taken in turn by the threads that run :meth:`work`."""
+
+    def __init__(self, fn, bounds):
+        self.fn, self.bounds = fn, bounds
+        self.parts: list = [None] * len(bounds)
+        self.taken = self.finished = 0
+        self.error: BaseException | None = None
+        self.lock = threading.Lock()
+        self.all_done = threading.Event()
+
+    def work(self) -> None:
+        while True:
+            with self.lock:
+                i = self.taken
+                if i >= len(self.bounds) or self.error is not None:
+                    return
+                self.taken += 1
+            try:
+                self.parts[i] = self.fn(*self.bounds[i])
+            except BaseException as err:  # noqa: BLE001 (re-raised by the caller)
+                with self.lock:
+                    self.error = err
+            with self.lock:
+                self.finished += 1
+                if self.finished == self.taken and (self.taken == len(self.bounds)
+                                                    or self.error is not None):
+                    self.all_done.set()
+
+
 def map_blocks(fn, n: int, block: int, workers: int = 1):
     """``fn(a, b)`` -> tuple of arrays for each block of ``block`` items out of n; returns the
-    tuple of their concatenations along axis 0 (or one array if fn returns an array)."""
+    tuple of their concatenations along axis 0 (or one array if fn returns an array).
+
+    With ``workers > 1`` the calling thread and ``workers - 1`` helper threads take the blocks
+    in turn (a block is computed the same way by any thread; a helper's map runs serially)."""
     bounds = [(a, min(a + block, n)) for a in range(0, n, block)]
-    if workers > 1 and len(bounds) > 1 and threading.current_thread().name.find("robocal-block") < 0:
-        parts = list(_executor(workers).map(lambda ab: fn(*ab), bounds))
+    if workers > 1 and len(bounds) > 1 and "robocal-block" not in threading.current_thread().name:
+        blocks = _Blocks(fn, bounds)
+        pool = _executor(workers)
+        for _ in range(min(workers, len(bounds)) - 1):
+            pool.submit(blocks.work)
+        blocks.work()
+        blocks.all_done.wait()
+        if blocks.error is not None:
+            raise blocks.error
+        parts = blocks.parts
     else:
         parts = [fn(a, b) for a, b in bounds]
     if isinstance(parts[0], np.ndarray):

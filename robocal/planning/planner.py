@@ -136,6 +136,25 @@ def _start(rows, criteria, m, seed, seed_design, max_sweeps, workers) -> Exchang
     return ExchangeResult(design, res.value, sweeps, evaluations)
 
 
+def _refined(problem: Problem, options: PlannerOptions, pool: CandidatePool,
+             criterion: Criterion, design) -> tuple[np.ndarray, np.ndarray, bool, float]:
+    """The continuous refinement of ``design``: (q, wrench_world, refined, relative gain); the
+    pool's poses unchanged if the refinement is not accepted (sight and collisions re-checked
+    exactly). A function of its arguments only, whenever it runs."""
+    model = problem.model
+    q, w = pool.q[list(design)], pool.wrench_world[list(design)]
+    sight = sight_keeping(problem, pool, design)
+    res = refine(model, criterion, q, w, problem.row_sigma, options.force_max,
+                 constraints=problem.constraints + sight.constraints,
+                 row_mask=sight.row_mask, accept=sight.accept, backtrack=sight.backtrack,
+                 wrench_of=None if options.loads is None else
+                 options.loads.wrench_of(model.robot, w))
+    if not (res.accepted and sight.holds(res.q)):  # exact re-check: sight and collisions
+        return q, w, False, 0.0
+    gain = (res.start_value - res.value) / abs(res.start_value) if res.start_value else 0.0
+    return res.q, res.wrench_world, True, gain
+
+
 def _check_rows_enough(model: IdentificationModel, m: int) -> None:
     p, r = len(model.parameter_names), model.rows_per_experiment
     if m * r < p:
@@ -154,7 +173,9 @@ def plan_experiments(problem: Problem, options: PlannerOptions, executor: Execut
     Args:
         problem: model, noise, test poses and constraints.
         options: number of experiments, criterion, search effort, seed.
-        executor: optional ``concurrent.futures`` executor for the exchange starts.
+        executor: optional ``concurrent.futures`` executor for the exchange starts after the
+            first; this process runs the first (the bound seeds it: mostly the best) and
+            refines its design while the others run (kept if it is the best one).
         progress: optional callable ``progress(stage: str, done: int, total: int)``, called at
             the stage boundaries; one that takes a fourth argument also gets the work done
             inside the stages (:class:`robocal.progress.Work`: the bound's and the
@@ -228,6 +249,8 @@ def _plan(problem: Problem, options: PlannerOptions, executor, report: Reporter,
     criteria = (criterion,) if surrogate is None else (surrogate, criterion)
     t = time.perf_counter()
     results: list[ExchangeResult] = []
+    refining = options.refine and candidates is None  # user poses stay as given
+    early, early_seconds = None, 0.0  # (design, _refined(design)) of start 0, run meanwhile
     if not interrupted:
         try:
             report.begin("exchange", 0, len(seeds))
@@ -236,20 +259,30 @@ def _plan(problem: Problem, options: PlannerOptions, executor, report: Reporter,
                     results.append(_start_task(pool.rows, criteria, m, seed, sd,
                                                options.max_sweeps, workers))
                     report("exchange", k + 1, len(seeds))
-            else:
+            else:  # starts 1.. on the executor while this process runs start 0 and, when
+                # the bound seeded it (mostly the best then), refines its design, muted
                 futures = [executor.submit(_start_task, pool.rows, criteria, m, seed, sd,
                                            options.max_sweeps)
-                           for seed, sd in zip(seeds, seed_designs)]
+                           for seed, sd in zip(seeds[1:], seed_designs[1:])]
+                results.append(_start_task(pool.rows, criteria, m, seeds[0], seed_designs[0],
+                                           options.max_sweeps))
+                report("exchange", 1, len(seeds))
+                if refining and seed_designs[0] and not all(f.done() for f in futures):
+                    t_early = time.perf_counter()
+                    with reporting(None):
+                        early = (results[0].design,
+                                 _refined(problem, options, pool, criterion, results[0].design))
+                    early_seconds = time.perf_counter() - t_early
                 for k, fut in enumerate(futures):
                     results.append(fut.result())
-                    report("exchange", k + 1, len(seeds))
+                    report("exchange", k + 2, len(seeds))
         except KeyboardInterrupt:
             interrupted = True
     if not results:  # interrupted before any start finished: the greedy design of start 0
         results.append(ExchangeResult(
             tuple(greedy_start(pool.rows, m, np.random.default_rng(seeds[0]),
                                seed_design=seed_designs[0])), float("nan"), 0, 0))
-    stages["exchange"] = time.perf_counter() - t
+    stages["exchange"] = time.perf_counter() - t - early_seconds  # refine's share below
     values = [r.value for r in results]
     best = results[int(np.nanargmin(values))] if np.any(np.isfinite(values)) else results[0]
     exact = None
@@ -262,23 +295,17 @@ def _plan(problem: Problem, options: PlannerOptions, executor, report: Reporter,
     w = pool.wrench_world[list(best.design)]
     refined, gain = False, 0.0
     t = time.perf_counter()
-    if options.refine and candidates is None and not interrupted:  # user poses stay as given
+    if refining and not interrupted:
         try:
             report("refine", 0, 1)
-            sight = sight_keeping(problem, pool, best.design)
-            res = refine(model, criterion, q, w, problem.row_sigma, options.force_max,
-                         constraints=problem.constraints + sight.constraints,
-                         row_mask=sight.row_mask, accept=sight.accept,
-                         backtrack=sight.backtrack,
-                         wrench_of=None if options.loads is None else
-                         options.loads.wrench_of(model.robot, w))
-            if res.accepted and sight.holds(res.q):  # exact re-check: sight and collisions
-                q, w, refined = res.q, res.wrench_world, True
-                gain = (res.start_value - res.value) / abs(res.start_value) if res.start_value else 0.0
+            if early is not None and early[0] == best.design:  # refined during the exchange
+                q, w, refined, gain = early[1]
+            else:
+                q, w, refined, gain = _refined(problem, options, pool, criterion, best.design)
             report("refine", 1, 1)
         except KeyboardInterrupt:
             interrupted = True
-    stages["refine"] = time.perf_counter() - t
+    stages["refine"] = time.perf_counter() - t + early_seconds
     order = np.lexsort(np.round(q, 12).T[::-1])  # canonical order: by q, lexicographically
     q, w = q[order].copy(), w[order].copy()
     for a in (q, w):
