@@ -26,10 +26,12 @@ import pinocchio as pin
 
 from .checks import check_count, check_matrix, check_positive, check_vector
 from .errors import InvalidInput, UnreachablePoses
-from .robot import Robot
+from .robot import Robot, _point_jacobians
 
 _MAX_STEP = 0.5  # rad or m, largest joint change of one solver iteration
 _SUBDIVISIONS = (4, 16, 64)  # intermediate targets tried between two nodes when tracking a branch
+_MAX_ITERATIONS = 100  # solver iterations per target (solve_ik's default)
+_DAMPING = 1e-6  # m, smallest damping (solve_ik's default)
 
 
 @dataclass(frozen=True)
@@ -85,8 +87,8 @@ def solve_ik(
     *,
     tol: float = 1e-9,
     tol_rotation: float = 1e-9,
-    max_iterations: int = 100,
-    damping: float = 1e-6,
+    max_iterations: int = _MAX_ITERATIONS,
+    damping: float = _DAMPING,
 ) -> IkResult:
     """Configuration placing the working tool point at ``position_world``.
 
@@ -113,18 +115,62 @@ def solve_ik(
     check_positive(tol, "tol")
     check_positive(tol_rotation, "tol_rotation")
     check_count(max_iterations, "max_iterations")
-    continuous = np.array([k == "continuous" for k in robot.joint_kinds])
+    return _solve(_Kinematics(robot), target_p, target_R, q_ref, tol, tol_rotation,
+                  max_iterations, damping)
+
+
+class _Kinematics:
+    """The working point's position and world-aligned Jacobian (6 x n) and the tool's rotation
+    at q (m, rad), as :meth:`Robot.point_jacobians` and :meth:`Robot.transform_tool_to_world`
+    compute them, bit for bit, with one Pinocchio data reused and no per-call checks: a
+    solver's inputs are checked once, and the per-call checks, data and frame look-up were
+    most of a path node's cost."""
+
+    def __init__(self, robot: Robot):
+        self.robot = robot
+        self.model, self.data = robot.model, robot.model.createData()
+        self.frame = robot.tool_frame_id
+        self.point = robot.tool_points[:1]
+        self.continuous = np.array([k == "continuous" for k in robot.joint_kinds])
+        self.plain = (not self.continuous.any() and robot.model.nq == robot.dof
+                      and [int(i) for i in robot.model.idx_qs[1:]] == list(range(robot.dof)))
+        self._rotation = (None, None)  # the last target rotation and its orthonormal form
+        self._at = (None, None)  # the last configuration (bytes) and its kinematics
+
+    def orthonormal(self, R: np.ndarray) -> np.ndarray:
+        """:func:`_orthonormal` of R, computed once for a path's repeated target rotations."""
+        if self._rotation[0] is None or not np.array_equal(R, self._rotation[0]):
+            self._rotation = (R.copy(), _orthonormal(R))
+        return self._rotation[1]
+
+    def at(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Working point (3,), Jacobian (6, n) and tool rotation (3, 3) at q (rad or m), read
+        only; the last configuration's are kept (a node starts where the previous one ended)."""
+        key = q.tobytes()
+        if key != self._at[0]:
+            q_pin = np.array(q, dtype=float) if self.plain else self.robot.to_pinocchio(q)
+            positions, jacobians = _point_jacobians(self.model, self.data, self.frame, q_pin,
+                                                    self.point)
+            out = (positions[0], jacobians[0], self.data.oMf[self.frame].rotation.copy())
+            for a in out:
+                a.setflags(write=False)
+            self._at = (key, out)
+        return self._at[1]
+
+
+def _solve(kin: _Kinematics, target_p, target_R, q_ref, tol, tol_rotation, max_iterations,
+           damping) -> IkResult:
+    """:func:`solve_ik` of checked inputs (target_R already a rotation matrix, or None)."""
+    robot, continuous = kin.robot, kin.continuous
     q = _project(q_ref, robot, continuous)
-    point = robot.tool_points[:1]
     rows = 3 if target_R is None else 6
     it = 0
     while True:
-        positions, jacobians = robot.point_jacobians(q, point)
-        J = jacobians[0]
+        position, J, rotation = kin.at(q)
         e = np.empty(rows)
-        e[:3] = target_p - positions[0]
+        e[:3] = target_p - position
         if target_R is not None:
-            e[3:] = pin.log3(target_R @ robot.transform_tool_to_world(q).rotation.T)
+            e[3:] = pin.log3(target_R @ rotation.T)
         p_err = float(np.linalg.norm(e[:3]))
         r_err = float(np.linalg.norm(e[3:])) if target_R is not None else 0.0
         done = p_err <= tol and r_err <= tol_rotation
@@ -138,7 +184,7 @@ def solve_ik(
         if moved <= 1e-10 and (done or moved <= 1e-14):
             break  # at the target and as close to the seed as it gets, or stuck short of it
     q.setflags(write=False)
-    sigma = _position_sigma_min(robot.point_jacobians(q, point)[1][0])
+    sigma = _position_sigma_min(kin.at(q)[1])  # kept from the loop when it stopped at q
     if done:
         status = "converged"
     else:
@@ -197,6 +243,11 @@ def _check_rotation(value, what: str) -> np.ndarray:
         raise InvalidInput(
             f"{what} must be a rotation matrix (orthonormal, det +1), got {R.tolist()}"
         )
+    return _orthonormal(R)
+
+
+def _orthonormal(R: np.ndarray) -> np.ndarray:
+    """The rotation nearest to R (U Vt of its SVD)."""
     U, _, Vt = np.linalg.svd(R)
     return U @ Vt
 
@@ -246,7 +297,11 @@ def follow_path(
                 f"rotations_world must have shape ({P.shape[0]}, 3, 3), one rotation per node, "
                 f"got shape {Rs.shape}"
             )
-        Rs = np.array([_check_rotation(R, f"rotations_world[{i}]") for i, R in enumerate(Rs)])
+        checked = np.empty_like(Rs)
+        for i, R in enumerate(Rs):  # a node with its predecessor's rotation reuses its check
+            repeat = i > 0 and np.array_equal(R, Rs[i - 1])
+            checked[i] = checked[i - 1] if repeat else _check_rotation(R, f"rotations_world[{i}]")
+        Rs = checked
     check_positive(max_joint_step, "max_joint_step")
     check_positive(min_singular_value, "min_singular_value", allow_zero=True)
     if q_seed is None:
@@ -254,7 +309,8 @@ def follow_path(
     else:
         q_prev = robot.check_q(q_seed, "q_seed")
     x_prev = (robot.tool_point_positions(q_prev)[0], robot.transform_tool_to_world(q_prev).rotation)
-    continuous = np.array([k == "continuous" for k in robot.joint_kinds])
+    kin = _Kinematics(robot)
+    continuous = kin.continuous
     opts = dict(tol=tol, tol_rotation=tol_rotation)
     qs = np.empty((P.shape[0], robot.dof))
     sigma = np.empty(P.shape[0])
@@ -262,7 +318,7 @@ def follow_path(
     failures = []
     for i, p in enumerate(P):
         R = None if Rs is None else Rs[i]
-        res, why = _track(robot, q_prev, x_prev, (p, R), max_joint_step, continuous, opts, i == 0)
+        res, why = _track(kin, q_prev, x_prev, (p, R), max_joint_step, opts, i == 0)
         qs[i], sigma[i] = res.q, res.sigma_min
         if why is None and res.sigma_min < min_singular_value:
             why = (f"singular: smallest singular value of the position Jacobian "
@@ -283,13 +339,19 @@ def follow_path(
     return PathIk(qs, sigma, steps)
 
 
-def _track(robot, q_prev, x_prev, x_next, max_joint_step, continuous, opts, first):
+def _track(kin, q_prev, x_prev, x_next, max_joint_step, opts, first):
     """IK of x_next from q_prev, re-tracked through intermediate targets if the joints jump.
 
     Returns the result and None, or the result and the reason the node fails.
     """
+    continuous = kin.continuous
+
+    def solve(p, R, q_seed):  # solve_ik of checked inputs (R re-orthonormalised as it does)
+        return _solve(kin, p, None if R is None else kin.orthonormal(R), q_seed, opts["tol"],
+                      opts["tol_rotation"], _MAX_ITERATIONS, _DAMPING)
+
     p1, R1 = x_next
-    res = solve_ik(robot, p1, R1, q_seed=q_prev, **opts)
+    res = solve(p1, R1, q_prev)
     jump = float(np.max(np.abs(_joint_difference(res.q, q_prev, continuous))))
     if res.success and (first or jump <= max_joint_step):
         return res, None
@@ -299,7 +361,7 @@ def _track(robot, q_prev, x_prev, x_next, max_joint_step, continuous, opts, firs
         q, sub, worst = q_prev, None, 0.0
         for t in np.linspace(0.0, 1.0, m + 1)[1:]:
             Rt = None if R1 is None else R0 @ pin.exp3(t * pin.log3(R0.T @ R1))
-            sub = solve_ik(robot, (1 - t) * p0 + t * p1, Rt, q_seed=q, **opts)
+            sub = solve((1 - t) * p0 + t * p1, Rt, q)
             if not sub.success:
                 break
             worst = max(worst, float(np.max(np.abs(_joint_difference(sub.q, q, continuous)))))
