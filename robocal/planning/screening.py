@@ -158,7 +158,7 @@ class Screen:
 
     def refresh(self, M: np.ndarray) -> None:
         """The candidate parts of a new design of information M (identified)."""
-        self.P = _inverse(M)
+        self.M, self.P = M, _inverse(M)
         self._refresh()
 
     def _refresh(self) -> None:
@@ -316,24 +316,31 @@ class MeanScreen(Screen):
         self._first = False  # the remove-then-add parts: the same
 
     def _remove_first_parts(self):
-        """S0_c, E0_c (entry-major) and, on large pools, gain_c = trace(S0_c^-1 E0_c)."""
+        """S0_c, E0_c (entry-major) and, on large pools, gain_c = trace(S0_c^-1 E0_c), from one
+        product of the pool: with the generalized eigenvectors V of (C, M) (``V^T M V = I``,
+        ``C V = M V diag(d)``), ``P = V V^T`` and ``P C P = V diag(d) V^T``, so that ``Y_c = B_c V``
+        gives ``S0_c = I + Y_c Y_c^T`` and ``E0_c = Y_c diag(d) Y_c^T`` (half the product and the
+        passes of computing B_c P and B_c P R)."""
         if self._first:
             return
         self._first = True
-        p = self.p
-        PPR = np.hstack([self.P, self.PR])
+        r, p = self.r, self.p
+        d, V = scipy.linalg.eigh(self.C, self.M)
 
         def block(a, b):
-            rb = self.rows[a:b]
-            U = (rb.reshape(-1, p) @ PPR).reshape(b - a, self.r, -1)
-            S0 = row_grams_soa(U[:, :, :p], rb, symmetric=True)
-            S0[np.arange(self.r), np.arange(self.r)] += 1.0
-            H = U[:, :, p:]
-            E0 = row_grams_soa(H, H, symmetric=True)
+            n = b - a
+            Y = (self.rows[a:b].reshape(-1, p) @ V).reshape(n, r, p)
+            DY = Y * d
+            S0, E0 = np.empty((r, r, n)), np.empty((r, r, n))
+            for j in range(r):
+                for k in range(j, r):
+                    S0[j, k] = S0[k, j] = np.einsum("nq,nq->n", Y[:, j], Y[:, k])
+                    E0[j, k] = E0[k, j] = np.einsum("nq,nq->n", DY[:, j], Y[:, k])
+                S0[j, j] += 1.0
             if self.N <= MEAN_PREFILTER_POOL:
-                return S0.transpose(2, 0, 1), E0.transpose(2, 0, 1), np.zeros(b - a)
+                return S0.transpose(2, 0, 1), E0.transpose(2, 0, 1), np.zeros(n)
             Lit = lower_inverse_soa(cholesky_soa(S0)[0]).transpose(1, 0, 2)
-            e = np.sum((gram_soa(Lit, Lit) * E0).reshape(-1, b - a), axis=0)
+            e = np.sum((gram_soa(Lit, Lit) * E0).reshape(-1, n), axis=0)
             return S0.transpose(2, 0, 1), E0.transpose(2, 0, 1), e
 
         S0, E0, self.gain = self._blocks(block)  # gain: trace(S0^-1 E0), the decrease on adding
@@ -368,8 +375,8 @@ class MeanScreen(Screen):
         sigma = float(np.linalg.norm(Z.T @ self.R, 2))
 
         def prefilter(a, b):
-            K = self.rows[a:b].reshape(-1, p) @ Z
-            kn = np.sqrt(np.sum((K * K).reshape(b - a, -1), axis=1))
+            K = (self.rows[a:b].reshape(-1, p) @ Z).reshape(b - a, -1)
+            kn = np.sqrt(np.einsum("nk,nk->n", K, K))
             return (base_minus - (np.sqrt(self.gain[a:b]) + kn * sigma) ** 2 * (1 + 1e-12),)
 
         if self.N > MEAN_PREFILTER_POOL:
