@@ -48,9 +48,8 @@
     ``1.8e-3 s`` (:data:`QUANTILE_PASSES`: computed once per plan, the plan file and the
     summary share them; the table below was measured when they were computed twice).
 
-  Not in the estimate: loading the scenario, where a path's nodes are solved by inverse
-  kinematics before the estimate can run (0.45 ms per node measured on the 2R arm, 0.9 ms on
-  the KR 270: 9 and 18 s at 20 000 nodes, about 45 s at 100 000 on the 2R arm).
+  Not in this estimate: loading the scenario, where a path's nodes are solved by inverse
+  kinematics before it can run; :func:`check_path_budget` estimates that IK (below).
 
   Fitted on 19 cases (2R paper arm N = 3 072 and 24 576; KR 270 combined N = 3 328 and 13 312,
   its drilling cell with collisions and a tracker, the spar on its track; UR10 geometric and
@@ -88,6 +87,18 @@
 lower (the path's nodes or spacing when the test poses take most of the memory or of the
 longest stage), when the memory exceeds what the machine has available now (``MemAvailable`` of
 ``/proc/meminfo``, else ``os.sysconf``) or the time exceeds :data:`MAX_SECONDS`.
+
+:func:`check_path_budget`, called when a scenario is loaded before any ``[test_path]`` node is
+solved, refuses the same way (the same limits, naming the path's ``nodes``, ``spacing``,
+``points`` or CSV file): the IK of a path (:func:`robocal.ik.follow_path`) costs
+``2.5e-4`` s per node when the target has at least as many rows as the arm has joints (a
+position on the 2R arm, a position and orientation on a 6-axis arm), ``1e-4 n`` s per node
+for an arm of n joints with fewer rows (a position on a 6-axis arm, a pose on the KR 270 on
+its track: the null-space pull runs more iterations), and holds about ``56 + 2 n`` numbers per
+node until the test poses are built. CPU time of follow_path on the shipped examples' paths
+resampled to 200 and 20 000 nodes (a 2-core machine at a load of 3): 2R arm 0.19-0.21 ms,
+KR 270 and IRB 6700 with orientation 0.17-0.28 ms, position only 0.37-0.46 ms, KR 270 on its
+track 0.55-0.76 ms (0.6-1.5x the estimate's rates).
 """
 
 from __future__ import annotations
@@ -131,6 +142,10 @@ _EXCHANGE_PER_TEST_POSE = (1.2e-5, 6e-6)  # per start and test pose: 1, p
 _REFINE_PER_ITERATION_TEST_POSE = (5e-7, 2.9e-7)  # joint, per iteration and test pose: 1, V
 _EVALUATE_PER_TEST_POSE = 3e-5  # the plan's evaluation (covariance at each test pose)
 _QUANTILE_PER_TEST_POSE = 1.8e-3  # one error quantile per test pose (robocal.quantile)
+IK_SECONDS_PER_NODE = 2.5e-4
+"""The test path's IK, s per node, of a target with at least as many rows as joints."""
+IK_SECONDS_PER_NODE_JOINT = 1e-4
+"""The test path's IK, s per node and joint, of a target with fewer rows than joints."""
 QUANTILE_PASSES = 1
 """Times ``robocal plan`` computes the quantiles at every test pose (``Evaluation.quantile_error``
 keeps them: the plan file and the summary share one pass)."""
@@ -404,5 +419,52 @@ def check_budget(problem, options, candidates=None, available: int | None = None
     return budget
 
 
-__all__ = ["Budget", "MAX_SECONDS", "available_memory", "check_budget", "estimate",
-           "loads_per_configuration", "memory_of_test_poses"]
+def path_ik_seconds(nodes: int, joints: int, rows: int) -> float:
+    """Estimated seconds of the IK of a path of ``nodes`` nodes for an arm of ``joints`` joints
+    and targets of ``rows`` rows (3: position, 6: position and orientation); module docstring."""
+    per_node = (IK_SECONDS_PER_NODE if rows >= joints else IK_SECONDS_PER_NODE_JOINT * joints)
+    return int(nodes) * per_node
+
+
+def path_ik_bytes(nodes: int, joints: int) -> float:
+    """Estimated memory of the IK of ``nodes`` path nodes and the test poses made of them, bytes:
+    the nodes, their rotations and wrenches in part and world coordinates, the joint solutions,
+    about 56 + 2 n numbers per node for n joints."""
+    return 8.0 * int(nodes) * (56 + 2 * int(joints))
+
+
+def check_path_budget(paths, joints: int, fewer: str, available: int | None = None) -> float:
+    """The estimated seconds of the IK of the test paths, refused before it starts when it
+    exceeds :data:`MAX_SECONDS` or the memory available (the limits of :func:`check_budget`).
+
+    Args:
+        paths: (nodes, target rows) of each path.
+        joints: the arm's joints.
+        fewer: what the user can change, for the message (``"lower [test_path] nodes (now
+            100000)"``).
+        available: memory available, bytes (default: :func:`available_memory`).
+
+    Raises:
+        InvalidInput: naming the estimate, the limit and ``fewer``.
+    """
+    from ..errors import InvalidInput
+
+    paths = [(int(nodes), int(rows)) for nodes, rows in paths]
+    nodes = sum(n for n, _ in paths)
+    seconds = sum(path_ik_seconds(n, joints, rows) for n, rows in paths)
+    memory = path_ik_bytes(nodes, joints)
+    available = available_memory() if available is None else available
+    what = (f"the inverse kinematics of {nodes} test path nodes"
+            + (f" ({len(paths)} paths)" if len(paths) > 1 else "") + f" for {joints} joints")
+    if available is not None and memory > available:
+        raise InvalidInput(f"{what} would need about {_size(memory)} of memory, more than the "
+                           f"{_size(available)} available on this machine; {fewer}")
+    if seconds > MAX_SECONDS:
+        raise InvalidInput(f"{what} would take about {_duration(seconds)}, more than the "
+                           f"{_duration(MAX_SECONDS)} robocal accepts; {fewer}")
+    return seconds
+
+
+__all__ = ["Budget", "MAX_SECONDS", "available_memory", "check_budget", "check_path_budget",
+           "estimate", "loads_per_configuration", "memory_of_test_poses", "path_ik_bytes",
+           "path_ik_seconds"]
