@@ -242,7 +242,7 @@ def _identify(model, table, sigma, sigma_rot, test_q, test_wrench_world, robust,
                  if cross_validate else None)
     cv = None if cv_errors is None else _stats(cv_errors)
     unmodelled = estimate_unmodelled(R, Jw, A, fw, cv_errors, sigma, repeatability(table),
-                                     workspace_reference)
+                                     workspace_reference, R.frames(theta))
     seconds["cross_validation"] = time.perf_counter() - t
     applied = R.applied(theta)
     frames = R.frames(theta)

@@ -54,6 +54,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from .joint_errors import fit_joint_errors
+
 REFERENCE_POSES = 512
 """Configurations (uniform inside the joint limits, seed 0) the workspace reference is taken over."""
 
@@ -79,6 +81,9 @@ class UnmodelledEstimate:
             reference of the module docstring was applied).
         fit_unmodelled_error: u at this calibration's own poses (no workspace reference): what
             drives this fit's parameter error (:func:`covariance_parts`), m.
+        joint_error_floor: the share of the floor from the fitted joint errors of known form
+            (:mod:`.joint_errors`), m, or None when they were not fitted; joint_error_terms:
+            the terms fitted.
     """
 
     unmodelled_error: float
@@ -92,6 +97,8 @@ class UnmodelledEstimate:
     experiments: int = 0
     workspace: bool = False
     fit_unmodelled_error: float = 0.0
+    joint_error_floor: float | None = None
+    joint_error_terms: tuple[str, ...] = ()
 
 
 def _root(value: float, std: float) -> tuple[float, float]:
@@ -128,8 +135,8 @@ def _regression_mean(y: np.ndarray, g: np.ndarray | None, g_ref: float | None
 
 def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
                         cv_errors: np.ndarray | None, sigma: float,
-                        repeatability: tuple[float, int] | None, workspace: bool = True
-                        ) -> UnmodelledEstimate:
+                        repeatability: tuple[float, int] | None, workspace: bool = True,
+                        frames=None) -> UnmodelledEstimate:
     """The estimate (module docstring).
 
     Args:
@@ -140,6 +147,9 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
             (3-D; |distance| for a distance measurement; None: not run).
         sigma: the scenario's tracker noise, m. repeatability: (std m, groups) or None.
         workspace: refer the values to poses spread over the joint ranges (module docstring).
+        frames: each station's ``transform_tracker_to_world`` at the fit (position and pose
+            measurements): with them, cross-validation and ``workspace``, the floor comes from
+            the joint errors of known form fitted to the residuals (:mod:`.joint_errors`).
     """
     table = R.table
     rows = R.rows_per_entry
@@ -163,13 +173,13 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     ids = table.experiments
     Y = np.array([np.sum((fw**2 - a)[pos & (experiment == x)]) for x in ids]) * sigma**2
     B = np.array([np.sum(b[pos & (experiment == x)]) for x in ids])
-    g = g_ref = None
+    g = g_ref = q_ref = None
     if workspace and len(ids) >= 4:
         robot = R.model.robot
         first = [int(np.flatnonzero(entry_exp == x)[0]) for x in ids]
         g = sensitivity(robot, table.q[first])
-        g_ref = float(np.mean(sensitivity(
-            robot, robot.random_configurations(REFERENCE_POSES, np.random.default_rng(0)))))
+        q_ref = robot.random_configurations(REFERENCE_POSES, np.random.default_rng(0))
+        g_ref = float(np.mean(sensitivity(robot, q_ref)))
     # u^2 = sum Y / sum B as a mean of per-experiment terms (ratio estimator)
     u2_plain = float(np.sum(Y) / np.sum(B)) if np.sum(B) > 0 else 0.0
     terms = (Y - u2_plain * B) / np.mean(B) + u2_plain
@@ -184,6 +194,7 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
     u, u_std = _root(u2, u2_std)
     significant = u2_plain > 2 * max(jack if jack is not None else u2_std, 1e-300)
     floor = floor_std = None
+    joint = (None, ())
     if cv_errors is not None:
         u2_fold = max(u2_plain, 0.0) / sigma**2  # d at these poses drives the folds' error
         rest, keep, start = [], [], 0
@@ -211,10 +222,18 @@ def estimate_unmodelled(R, Jw: np.ndarray, A: np.ndarray, fw: np.ndarray,
         f2, f2_std, used_f = (_regression_mean(np.array(rest), None if g is None else g[kept],
                                                g_ref) if rest else (0.0, 0.0, False))
         used = used and used_f
+        fit = None
+        if q_ref is not None and frames is not None and table.kind != "distance":
+            fit = fit_joint_errors(R, Jw, fw, frames, sigma, D0, pos, group, experiment, ids,
+                                   q_ref, g, g_ref)
+        if fit is not None:  # the floor from the fitted joint errors; u^2 = f^2 / 3 there
+            f2, f2_std, used = fit.floor2, fit.floor2_std, True
+            u, u_std = _root(f2 / 3, f2_std / 3)
+            joint = (math.sqrt(max(fit.terms_floor2, 0.0)), fit.names)
         floor, floor_std = _root(f2, f2_std)
     return UnmodelledEstimate(u, u_std, floor, floor_std, math.sqrt(residual2), rep,
                               repeatability is not None, bool(significant), len(ids),
-                              bool(used), math.sqrt(max(u2_plain, 0.0)))
+                              bool(used), math.sqrt(max(u2_plain, 0.0)), *joint)
 
 
 def _expected_squares(Jw, C, D0, pos, group, Sg) -> tuple[np.ndarray, np.ndarray]:
