@@ -240,3 +240,21 @@ def test_dense_exchange_on_threads_is_the_serial_one(name, monkeypatch):
     three = exchange(rows, crit, start, screen=False, workers=3)
     assert one.design == three.design and one.value == three.value
     assert exchange_module._candidatewise(crit) == (name != "E")
+
+
+# -- the test-pose additions with many test poses ---------------------------------------------
+
+@pytest.mark.parametrize("r0", [2, 3])
+def test_many_test_pose_additions_direct_and_the_same_bits_on_any_subset(r0):
+    """More test poses than the small-matrix path takes (s > 64): the sub-blocked values equal
+    the direct recomputation, and any subset of the pool (sizes around the sub-block) gets the
+    same bits as in the whole pool (the screened exchange evaluates subsets)."""
+    rows, G = random_rows(200, 3, 6, 31), random_test_rows(70, r0, 6, 32)
+    crit = TestPose(G)
+    M = np.einsum("crp,crq->pq", rows[:4], rows[:4])
+    full = crit.additions(M, rows)
+    np.testing.assert_allclose(full, crit.additions(M, rows, naive=True), rtol=1e-9)
+    rng = np.random.default_rng(33)
+    for size in (1, 63, 64, 65, 130):
+        idx = np.sort(rng.choice(len(rows), size, replace=False))
+        np.testing.assert_array_equal(crit.additions(M, rows[idx]), full[idx])

@@ -177,16 +177,25 @@ class TestPose(TestRowsCriterion):
         # additions in the same order as a sum over the rows of each test pose)
         GPt = np.ascontiguousarray(
             GP.reshape(self.s, self.r0, p).transpose(1, 0, 2).reshape(-1, p).T)  # (p, 3s)
+        # (into buffers allocated once: the same operations, fewer fresh pages per sub-block)
         out = np.empty(c)
+        n0 = min(c, SUB_BLOCK)
+        Wb, rb, db = (np.empty((n0 * r, GPt.shape[1])), np.empty((n0, self.r0, self.s)),
+                      np.empty((n0, self.s)))
         for a in range(0, c, SUB_BLOCK):
-            b = min(c, a + SUB_BLOCK)
-            W = Y[a * r : b * r] @ GPt  # ((b - a) r, 3s)
-            W *= W
-            rs = W.reshape(b - a, r, self.r0, self.s).sum(axis=1)  # (b - a, r0, s)
-            dec = rs[:, 0]
-            for k in range(1, self.r0):
-                dec = dec + rs[:, k]
-            out[a:b] = (base[None] - dec).max(axis=-1)
+            n = min(c, a + SUB_BLOCK) - a
+            W = np.matmul(Y[a * r : (a + n) * r], GPt, out=Wb[: n * r])  # (n r, 3s)
+            np.multiply(W, W, out=W)
+            rs = np.sum(W.reshape(n, r, self.r0, self.s), axis=1, out=rb[:n])  # (n, r0, s)
+            dec = db[:n]
+            if self.r0 == 1:
+                dec[...] = rs[:, 0]
+            else:
+                np.add(rs[:, 0], rs[:, 1], out=dec)
+            for k in range(2, self.r0):
+                dec += rs[:, k]
+            np.subtract(base[None], dec, out=dec)
+            out[a : a + n] = dec.max(axis=-1)
         return out
 
     def value_and_gradient(self, B):
