@@ -53,6 +53,10 @@ MARGIN_RTOL = 1e-8
 BLOCK = 2048
 """Candidates processed at once by the screens."""
 
+GRAM_BLOCK = 512
+"""Candidates whose rows' products are formed at once in the mean screen's parts (so that they
+stay in L2 for the small Gram matrices; the values do not depend on it)."""
+
 
 def cholesky_soa(St: np.ndarray):
     """Lower Cholesky factors of small matrices stored entry-major, St (r, r, n) (each entry a
@@ -329,14 +333,16 @@ class MeanScreen(Screen):
 
         def block(a, b):
             n = b - a
-            Y = (self.rows[a:b].reshape(-1, p) @ V).reshape(n, r, p)
-            DY = Y * d
             S0, E0 = np.empty((r, r, n)), np.empty((r, r, n))
-            for j in range(r):
-                for k in range(j, r):
-                    S0[j, k] = S0[k, j] = np.einsum("nq,nq->n", Y[:, j], Y[:, k])
-                    E0[j, k] = E0[k, j] = np.einsum("nq,nq->n", DY[:, j], Y[:, k])
-                S0[j, j] += 1.0
+            for u in range(0, n, GRAM_BLOCK):  # Y and diag(d) Y of a sub-block stay in L2
+                v = min(n, u + GRAM_BLOCK)
+                Y = (self.rows[a + u : a + v].reshape(-1, p) @ V).reshape(v - u, r, p)
+                DY = Y * d
+                for j in range(r):
+                    for k in range(j, r):
+                        S0[j, k, u:v] = S0[k, j, u:v] = np.einsum("nq,nq->n", Y[:, j], Y[:, k])
+                        E0[j, k, u:v] = E0[k, j, u:v] = np.einsum("nq,nq->n", DY[:, j], Y[:, k])
+            S0[np.arange(r), np.arange(r)] += 1.0
             if self.N <= MEAN_PREFILTER_POOL:
                 return S0.transpose(2, 0, 1), E0.transpose(2, 0, 1), np.zeros(n)
             Lit = lower_inverse_soa(cholesky_soa(S0)[0]).transpose(1, 0, 2)
