@@ -8,7 +8,9 @@ poses (``--poses``), identified with cross-validation; a next calibration at oth
 (:func:`robocal.simulation.trial.run_trial`, the code behind ``robocal simulate``) and its error at
 ``--test-poses`` held-out poses. Prints per seed the estimates (workspace reference on and off, in
 the same run), the predicted and realised RMS and their ratio, then the fraction of seeds within
-25 %. ``--oracle`` adds what a perfect estimate would predict (the truth's own unmodelled error,
+25 %. With the workspace reference the floor comes from the joint errors of known form fitted to
+the residuals (:mod:`robocal.identification.joint_errors`); without it, from the calibration's
+own poses. ``--oracle`` adds what a perfect estimate would predict (the truth's own unmodelled error,
 from a noise-free fit over 300 poses, at 1000 poses): the next calibration's own scatter.
 
     python scripts/bench_unmodelled.py --seeds 30
@@ -101,7 +103,7 @@ def main(argv=None) -> int:
     print("seed   u_ws    f_ws +- std   u_cal  f_cal  realised | ratio ws  cal" +
           ("  oracle" if args.oracle else ""))
     ratios: dict = {}
-    z, z_u = [], []
+    z, z_u, rel = [], [], []
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         r = one_seed(model, reference, sources, seed, args.poses, args.test_poses, args.sigma,
                      args.oracle)
@@ -112,6 +114,7 @@ def main(argv=None) -> int:
                 f"{r['ratio'][True]:8.2f} {r['ratio'][False]:4.2f}")
         if args.oracle:
             line += f"  {r['ratio']['oracle']:6.2f}"
+            rel.append(ws.accuracy_floor / r["oracle_floor"])
             z.append((ws.accuracy_floor - r["oracle_floor"]) / max(ws.accuracy_floor_std, 1e-12))
             z_u.append((ws.unmodelled_error - r["oracle_floor"] / np.sqrt(3))
                        / max(ws.unmodelled_error_std, 1e-12))
@@ -124,6 +127,7 @@ def main(argv=None) -> int:
         print(f"{names[key]:>20}: ratio predicted/realised mean {v.mean():.3f}, sd {v.std():.3f}, "
               f"within 25 %: {np.mean(np.abs(v - 1) <= 0.25):.0%} of {len(v)}")
     if z:
+        print(f"f_ws / oracle f: mean {np.mean(rel):.3f}, sd {np.std(rel):.3f}")
         print(f"(f_ws - oracle f) / f_ws std: mean {np.mean(z):+.2f}, sd {np.std(z):.2f}; "
               f"(u_ws - oracle f / sqrt 3) / u_ws std: mean {np.mean(z_u):+.2f}, sd "
               f"{np.std(z_u):.2f} (an honest std gives sd ~1)")

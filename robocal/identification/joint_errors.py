@@ -123,7 +123,8 @@ def independent(Jw: np.ndarray, S: np.ndarray) -> np.ndarray:
 
 MIN_DOF_PER_TERM = 2
 """The terms are fitted only when the position rows left after the model's unknowns and the
-terms are at least this many per term (else :mod:`.unmodelled` keeps its other estimate)."""
+terms are at least this many per term (else the sag terms alone, else :mod:`.unmodelled` keeps
+its other estimate)."""
 
 
 @dataclass(frozen=True)
@@ -146,8 +147,9 @@ class JointErrorFit:
 def fit_joint_errors(R, Jw, fw, frames, sigma, D0, pos, group, experiment, ids, q_ref, g=None,
                      g_ref=None) -> JointErrorFit | None:
     """Fit the terms with the model's unknowns (one linear step from the fit: ``fw`` its whitened
-    residuals, ``Jw`` its whitened Jacobian) and take the floor over ``q_ref``; None when no
-    term can be told from the model or there are too few rows (:data:`MIN_DOF_PER_TERM`).
+    residuals, ``Jw`` its whitened Jacobian) and take the floor over ``q_ref``; with too few rows
+    for all (:data:`MIN_DOF_PER_TERM`) the sag terms alone; None when no term can be told from
+    the model or there are too few rows even for those.
 
     The terms' share is ``x^T Q x - tr(Q cov x)`` (``Q = K^T K / N``, K from
     :func:`workspace_columns`: unbiased for the square of a noisy x); the rest is the
@@ -156,9 +158,12 @@ def fit_joint_errors(R, Jw, fw, frames, sigma, D0, pos, group, experiment, ids, 
     from .unmodelled import _regression_mean
 
     S_all = fit_rows(R, frames, sigma)
+    names = terms(R.model.robot)
     keep = independent(Jw, S_all)
-    if len(keep) == 0 or float(np.sum(pos)) - Jw.shape[1] - len(keep) < \
-            MIN_DOF_PER_TERM * len(keep):
+    rows = float(np.sum(pos)) - Jw.shape[1]
+    if rows - len(keep) < MIN_DOF_PER_TERM * len(keep):  # too few rows: the sag terms alone
+        keep = np.array([c for c in keep if names[c].startswith("sag.")], dtype=int)
+    if len(keep) == 0 or rows - len(keep) < MIN_DOF_PER_TERM * len(keep):
         return None
     norm = np.linalg.norm(S_all[:, keep], axis=0)
     Jx = np.concatenate([Jw, S_all[:, keep] / norm], axis=1)
@@ -181,7 +186,6 @@ def fit_joint_errors(R, Jw, fw, frames, sigma, D0, pos, group, experiment, ids, 
     n = len(values)
     std = float(np.sqrt((n - 1) / n * np.sum((np.array(values) - np.mean(values)) ** 2))) \
         if n >= 3 else 0.0
-    names = terms(R.model.robot)
     return JointErrorFit(terms2 + 3 * u2_rem, std, terms2, tuple(names[c] for c in keep))
 
 

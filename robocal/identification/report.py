@@ -24,7 +24,9 @@
                       propagation (null without cross-validation); both for poses spread over
                       the joint ranges, std the scatter of a mean over the experiments;
                       unmodelled_significant: the data show errors the model does not have
-                      (robocal.identification.unmodelled)
+                      (robocal.identification.unmodelled); joint_error_floor {value (m),
+                      terms [names]}: the floor's share from joint errors of known form fitted
+                      to the residuals (robocal.identification.joint_errors), or null
     predicted         {rms_error (m, per test pose), max_rms_error (m), covariance (3x3 m^2 per
                       test pose)} at the scenario's test poses with the identified parameters'
                       covariance plus the accuracy floor (as in a plan file); noise_rms_error,
@@ -122,14 +124,17 @@ def report_dict(ident: Identification, robot_source: str, measurements_file: str
 
 def unmodelled_keys(ident: Identification) -> dict:
     """``unmodelled_error`` and ``accuracy_floor`` ({value, std} m; accuracy_floor null without
-    cross-validation) and ``unmodelled_significant`` (:mod:`.unmodelled`)."""
+    cross-validation), ``unmodelled_significant`` and ``joint_error_floor`` (:mod:`.unmodelled`)."""
     est = ident.unmodelled
     if est is None:
         return {}
     floor = (None if est.accuracy_floor is None else
              {"value": est.accuracy_floor, "std": est.accuracy_floor_std})
+    joint = (None if est.joint_error_floor is None else
+             {"value": est.joint_error_floor, "terms": list(est.joint_error_terms)})
     return {"unmodelled_error": {"value": est.unmodelled_error, "std": est.unmodelled_error_std},
-            "accuracy_floor": floor, "unmodelled_significant": est.significant}
+            "accuracy_floor": floor, "unmodelled_significant": est.significant,
+            "joint_error_floor": joint}
 
 
 def _value(x: float, unit: str) -> str:

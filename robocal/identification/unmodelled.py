@@ -36,6 +36,19 @@ Jw)^-1`` and the hat matrix ``H = Jw C Jw^T``:
   (``REFERENCE_Z``): planned poses all at full reach, or all folded, keep their own mean (on the
   simulated FANUC f is 0.15 mm at the 30 most extended of 300 random poses, 0.05 mm at the 30
   most folded, 0.10 mm over the joint ranges: one number per robot is a simplification).
+* **joint errors of known form** (:mod:`.joint_errors`; with cross-validation, the workspace
+  reference, position or pose measurements and enough rows): both ways above see d only at the
+  calibration's poses and only the part the fit does not absorb there, and both vary from one
+  set of 30 poses to the next (on the simulated FANUC and ABB: f at the poses against f over the
+  joint ranges, sd 9-10 %; the share of d the fit absorbs at them, invisible in its residuals,
+  another 7 %; with the next calibration's own scatter, 7 % and 5 %, that put 2-3 of 30
+  predictions outside 25 %). Most of d on an arm is joint sag under the links' weight and
+  once-per-turn joint errors, whose shape in the pose is known: fitted with the model's unknowns
+  (one linear step), their sizes give their error at every reference pose after what the model
+  absorbs there, ``x^T Q x - tr(Q cov x)``; the rest is the hat-corrected scatter of that
+  extended fit (3 u_rem^2, referred as above). Then ``accuracy_floor`` is f, ``unmodelled_error``
+  f / sqrt(3), both with a jackknife standard error over the experiments (each fold refitted).
+  The floor is then within 6 % (sd) of the truth's on the simulated robots (it was 11-13 %).
 
 Standard errors treat the experiments as the sample (so they include the pose-to-pose scatter,
 not only the noise): u^2's is a jackknife over the experiments (each fold refitted by one
@@ -310,6 +323,13 @@ def _structure(R, Jw: np.ndarray, rho: float):
     return pos, group, np.where(pos, rho, 1.0), Sg
 
 
+def _term_kinds(names) -> str:
+    kinds = [text for keys, text in ((("sag.",), "sag under the links' weight"),
+                                     (("sin1.", "cos1."), "once-per-turn joint errors"))
+             if any(n.startswith(keys) for n in names)]
+    return " and ".join(kinds)
+
+
 def describe_estimate(est: UnmodelledEstimate) -> list[str]:
     """Lines of the printed report."""
     where = ("measured repeatability" if est.from_repeats else "the scenario's sigma (no "
@@ -319,7 +339,13 @@ def describe_estimate(est: UnmodelledEstimate) -> list[str]:
     lines = [f"unmodelled error: {est.unmodelled_error * 1e3:.4f} +- "
              f"{est.unmodelled_error_std * 1e3:.4f} mm per coordinate (residual scatter "
              f"{est.residual_std * 1e3:.4f} mm against {where} {est.repeatability * 1e3:.4f} mm)"]
-    if est.accuracy_floor is not None:
+    if est.accuracy_floor is not None and est.joint_error_floor is not None:
+        lines.append(f"accuracy floor: {est.accuracy_floor * 1e3:.4f} +- "
+                     f"{est.accuracy_floor_std * 1e3:.4f} mm RMS at a pose, of which "
+                     f"{est.joint_error_floor * 1e3:.4f} mm from joint errors of known form "
+                     f"fitted to the residuals ({_term_kinds(est.joint_error_terms)}), the rest "
+                     "from the residual scatter left beyond them")
+    elif est.accuracy_floor is not None:
         lines.append(f"accuracy floor: {est.accuracy_floor * 1e3:.4f} +- "
                      f"{est.accuracy_floor_std * 1e3:.4f} mm RMS at a pose (held-out error "
                      "left after propagating noise and estimation error)")
