@@ -23,15 +23,24 @@ What a ``progress`` callable of :func:`robocal.plan_experiments` receives:
   exchange   position: position j of m in sweep s (``within="sweep s"``) of the running start
              (``done`` + 1 of ``total``); the number of sweeps is not known before they run
              (at most ``max_sweeps``; a start with a surrogate counts its sweeps anew)
+  exact      subset: subsets enumerated of all C(N, m), after each batch; or, by branch and
+             bound, node: nodes bounded of the cap ``BRANCH_MAX_NODES`` (``upper``; ``within``:
+             the completions enumerated of their cap, the search stops at either)
   refine     iteration: SLSQP iterations of the cap (``upper``); on large designs refined one
              experiment at a time, experiment i of m per pass (``upper``: 2 passes at most)
   ========== ============================================================================
+
+The scenario's loading reports too (:func:`robocal.scenario.load_scenario` with a ``progress``):
+``("path", 0, K, None)`` when the IK of its K test paths begins, ``("path", k, K)`` after each
+(every callable), and between them work ``node``: the nodes of the running path solved of all
+its nodes (:func:`robocal.ik.follow_path`).
 
 The counts come from the loops themselves through :func:`tick`, which does nothing unless the
 planner installed a :class:`Reporter` (:func:`reporting`, a context variable of the planner's
 thread); it reads a clock and returns on most calls (0.3 microseconds measured, against 0.3 ms
 or more per position or iteration) and changes no arithmetic. Starts run on an ``executor``
-(another process or thread) report only when they finish; the exact search reports no counts.
+(another process or thread) report only when they finish. :func:`begin` and :func:`boundary`
+report a stage's beginning and boundaries the same way, from code that has no reporter in hand.
 
 :class:`StageProgress` draws them on a terminal: the bar of the running stage shows the count
 and its fraction where the total is known (``140/3000 iterations, at most``: a cap; the exchange's
@@ -55,7 +64,7 @@ from dataclasses import dataclass
 
 STAGES = ("pool", "bound", "exchange", "refine")
 UNITS = {"pool": "pool", "bound": "bound", "exchange": "starts", "exact": "search",
-         "refine": "step"}
+         "refine": "step", "path": "paths"}
 BAR_FORMAT = "{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} {unit}{postfix}"
 """A stage's bar: the count and its unit, then what it is and the seconds (no rate)."""
 MIN_INTERVAL = 0.1
@@ -162,6 +171,20 @@ def tick(unit: str, done: int, total: int | None = None, upper: bool = False,
         reporter.tick(unit, done, total, upper, within)
 
 
+def begin(stage: str, done: int, total: int) -> None:
+    """A stage begins (:meth:`Reporter.begin`); nothing without a reporter."""
+    reporter = _REPORTER.get()
+    if reporter is not None:
+        reporter.begin(stage, done, total)
+
+
+def boundary(stage: str, done: int, total: int) -> None:
+    """A stage boundary (:meth:`Reporter.__call__`); nothing without a reporter."""
+    reporter = _REPORTER.get()
+    if reporter is not None:
+        reporter(stage, done, total)
+
+
 def _where(stage: str, bar, work: Work | None) -> str:
     """What the bar's count does not say: the running start of the exchange and its sweep and
     position, that an iteration count is a cap, or a count whose total is not known."""
@@ -181,9 +204,12 @@ class StageProgress:
         stage_seconds: estimated seconds per stage (:class:`~robocal.planning.budget.Budget`).
         enabled: draw at all (the CLI's ``-q`` turns it off).
         stream: where to draw (default stderr; nothing unless it is a terminal).
+        first: the stage whose bar is drawn before the first report (the planner's pool), or
+            None (none until a report).
     """
 
-    def __init__(self, stage_seconds: dict | None = None, enabled: bool = True, stream=None):
+    def __init__(self, stage_seconds: dict | None = None, enabled: bool = True, stream=None,
+                 first: str | None = "pool"):
         self.stream = sys.stderr if stream is None else stream
         isatty = getattr(self.stream, "isatty", lambda: False)
         self.enabled = bool(enabled) and isatty()
@@ -195,7 +221,8 @@ class StageProgress:
         self._stop = threading.Event()
         self._thread = None
         if self.enabled:
-            self._start("pool", 1)  # the planner's first report comes after the pool is built
+            if first is not None:  # the planner's first report comes after the pool is built
+                self._start(first, 1)
             self._thread = threading.Thread(target=self._beat, daemon=True)
             self._thread.start()
 
@@ -258,4 +285,5 @@ class StageProgress:
             self.bars.clear()
 
 
-__all__ = ["MIN_INTERVAL", "STAGES", "Reporter", "StageProgress", "Work", "reporting", "tick"]
+__all__ = ["MIN_INTERVAL", "STAGES", "Reporter", "StageProgress", "Work", "begin", "boundary",
+           "reporting", "tick"]

@@ -30,6 +30,10 @@ inf for designs that do not identify every parameter: reciprocal condition numbe
 
 Which criteria get proofs: every one by exhaustive enumeration; test-pose, test-pose-mean, A,
 D, O1 and E also by branch and bound (:data:`BOUNDED_CRITERIA`).
+
+Both report their counts to the progress bar (:func:`robocal.progress.tick`): the subsets
+enumerated of C(N, m) after each batch; the nodes bounded of ``BRANCH_MAX_NODES`` and the
+completions enumerated of ``BRANCH_MAX_SUBSETS``.
 """
 
 from __future__ import annotations
@@ -48,6 +52,7 @@ from ..criteria.d_optimality import DOptimality
 from ..criteria.e_optimality import EOptimality
 from ..criteria.test_pose import TestPose, test_pose_eta
 from ..criteria.test_pose_mean import TestPoseMean
+from ..progress import tick
 
 EXHAUSTIVE_MAX_SUBSETS = 50_000
 """Pools with at most this many m-subsets are enumerated: 2-6 s for a 6-axis arm with 3
@@ -311,10 +316,12 @@ def exhaustive_searches(rows: np.ndarray, criteria, m: int) -> list[ExactResult]
     fast = [_monotone(c) for c in criteria]
     slow = [k for k, f in enumerate(fast) if not f]
     it = itertools.combinations(range(N), m)
+    count, done = subset_count(N, m), 0
     while True:
         chunk = np.array(list(itertools.islice(it, BATCH)), dtype=np.intp)
         if len(chunk) == 0:
             break
+        done += len(chunk)
         Ms = _subset_informations(flat, p, chunk)
         for k, criterion in enumerate(criteria):
             if fast[k]:
@@ -327,7 +334,7 @@ def exhaustive_searches(rows: np.ndarray, criteria, m: int) -> list[ExactResult]
                 c = int(np.argmin(vals))
                 if _better(float(vals[c]), best_value[k]):
                     best_value[k], best_design[k] = float(vals[c]), tuple(int(x) for x in chunk[c])
-    count = subset_count(N, m)
+        tick("subset", done, count)
     return [ExactResult(d, float(crit.value(_information(rows, d))), True, "exhaustive", count,
                         count) for crit, d in zip(criteria, best_design)]
 
@@ -359,6 +366,9 @@ def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=N
     def tol(v):
         return v - PRUNE_RTOL * abs(v) if np.isfinite(v) else np.inf
 
+    def report():
+        tick("node", nodes, max_nodes, upper=True, within=f"{leaves}/{max_subsets} completions")
+
     stack = [((), 0)]  # (chosen candidates, next position in order)
     while stack:
         chosen, pos = stack.pop()
@@ -384,12 +394,14 @@ def branch_and_bound(rows: np.ndarray, criterion: Criterion, m: int, incumbent=N
             if c >= 0:
                 best_value = value
                 best_design = tuple(sorted(chosen + tuple(int(x) for x in subsets[c])))
+            report()
             continue
         if nodes >= max_nodes or leaves >= max_subsets or (
                 time_limit is not None and time.perf_counter() - t0 > time_limit):
             complete = False
             break
         nodes += 1
+        report()
         if chosen and np.isfinite(best_value):
             lb = node_bound(criterion, M, rows[free], k, stop_at=tol(best_value),
                             info_free=info[free])
