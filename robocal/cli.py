@@ -50,6 +50,19 @@ def _progress_bar(enabled: bool, scenario=None):
     return bars, bars.close
 
 
+def _load_scenario(path, quiet: bool = False):
+    """:func:`robocal.scenario.load_scenario` with a bar counting the test paths' IK nodes on a
+    terminal (:mod:`robocal.progress`, stage ``path``)."""
+    from .progress import StageProgress
+    from .scenario import load_scenario
+
+    bars = StageProgress(enabled=not quiet, first=None)
+    try:
+        return load_scenario(path, progress=bars if bars.enabled else None)
+    finally:
+        bars.close()
+
+
 def _mm(x: float) -> str:
     if not math.isfinite(x):
         return "n/a"
@@ -179,9 +192,8 @@ def cmd_plan(args) -> int:
     from .errors import as_scenario_error
     from .plan_file import write_plan
     from .plan_output import destination, kept_message, plan_output
-    from .scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    scenario = _load_scenario(args.scenario, args.quiet)
     out = plan_output(scenario, args.output)  # inputs, kind, folder: checked before planning
     if args.criterion is not None:
         scenario = replace(scenario, options=as_scenario_error(lambda: replace(
@@ -203,9 +215,8 @@ def cmd_evaluate(args) -> int:
     from .evaluation import evaluate
     from .plan_match import compare_plan
     from .plan_reader import read_plan
-    from .scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    scenario = _load_scenario(args.scenario)
     problem = scenario.problem
     model = problem.model
     robot = model.robot
@@ -253,13 +264,11 @@ def cmd_evaluate(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from .scenario import load_scenario
-
     names = args.criteria or list(CRITERIA)
     for name in names:
         if name not in CRITERIA:
             raise RobocalError(f"unknown criterion {name!r}; valid: {', '.join(CRITERIA)}")
-    scenario = load_scenario(args.scenario)
+    scenario = _load_scenario(args.scenario, args.quiet)
     target = args.target_error if args.target_error is not None else scenario.target_rms_error
     if target is not None:
         return _compare_for_target(scenario, names, target, quiet=args.quiet)

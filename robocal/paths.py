@@ -112,8 +112,9 @@ class TestPoses:
 
 
 MAX_NODES = 100_000
-"""Most nodes one path may have: each node is a test pose (an IK solve, and rows that every
-candidate's evaluation visits), so more is refused before anything is allocated."""
+"""Most nodes one path may have (``nodes``, the nodes a ``spacing`` gives, a polyline's points,
+a CSV file's lines): each node is a test pose (an IK solve, and rows that every candidate's
+evaluation visits), so more is refused before anything is allocated."""
 
 
 # -- shapes, in part coordinates ---------------------------------------------------------------
@@ -226,6 +227,9 @@ def read_path_csv(path: str | Path) -> CsvPath:
         raise ScenarioError(
             f"{path} is empty: give a header line such as x,y,z, then one node a line"
         )
+    if len(lines) - 1 > MAX_NODES:
+        raise ScenarioError(f"{path} has {len(lines) - 1} nodes, more than the supported "
+                            f"{MAX_NODES}; give fewer lines")
     rows = list(csv.reader(line for _, line in lines))
     header = [h.strip().lower() for h in rows[0]]
     valid = CSV_POSITION + CSV_ORIENTATION + CSV_WRENCH
@@ -324,9 +328,49 @@ def test_poses(robot: Robot, position_part, wrench_part, rotation_part=None, *,
 test_poses.__test__ = False  # not a pytest test despite the name
 
 
+@dataclass(frozen=True)
+class PathTask:
+    """A ``[test_path]`` table read and its nodes placed, before their IK (:func:`path_task`).
+
+    Attributes:
+        position_part: nodes (s, 3), m, part frame.
+        wrench_part: wrench (6,) or (s, 6), N and N·m, part axes.
+        rotation_part: tool orientation (3, 3) or (s, 3, 3) in the part frame, or None.
+        transform_part_to_world: placement of the part, or None (the part frame is the world).
+        q_seed: configuration picking the IK branch of node 0, or None.
+        fewer: what gives fewer nodes, for people ("lower [test_path] nodes (now 61)").
+    """
+
+    position_part: np.ndarray
+    wrench_part: np.ndarray
+    rotation_part: np.ndarray | None
+    transform_part_to_world: pin.SE3 | None
+    q_seed: np.ndarray | None
+    fewer: str
+
+    @property
+    def nodes(self) -> int:
+        """Nodes of the path (test poses it makes)."""
+        return int(self.position_part.shape[0])
+
+    @property
+    def rows(self) -> int:
+        """Rows of each node's IK target: 3 (position) or 6 (position and orientation)."""
+        return 3 if self.rotation_part is None else 6
+
+    def solve(self, robot: Robot) -> TestPoses:
+        """The test poses: every node solved by :func:`robocal.ik.follow_path`
+        (:func:`test_poses`)."""
+        return test_poses(robot, self.position_part, self.wrench_part, self.rotation_part,
+                          transform_part_to_world=self.transform_part_to_world,
+                          q_seed=self.q_seed)
+
+
 def test_poses_from_table(robot: Robot, table: dict, base_dir: Path,
                           workpiece: dict | None = None) -> TestPoses:
-    """Test poses of the ``[test_path]`` table of a scenario file (keys in the module docstring).
+    """Test poses of the ``[test_path]`` table of a scenario file (keys in the module docstring),
+    the IK's estimate checked before it starts
+    (:func:`robocal.planning.budget.check_path_budget`).
 
     Args:
         robot: the arm.
@@ -335,8 +379,28 @@ def test_poses_from_table(robot: Robot, table: dict, base_dir: Path,
         workpiece: the parsed ``[workpiece]`` table, or None (the part frame is the world).
 
     Raises:
-        ScenarioError: unknown keys or bad values, with the valid ones.
+        ScenarioError: unknown keys or bad values, with the valid ones; an IK that would take
+            longer or more memory than the planner accepts.
         UnreachablePoses: every node the arm cannot reach, with index and position.
+    """
+    from .planning.budget import check_path_budget
+
+    task = path_task(robot, table, base_dir, workpiece)
+    _scenario(lambda: check_path_budget([(task.nodes, task.rows)], robot.dof, task.fewer))
+    return task.solve(robot)
+
+
+test_poses_from_table.__test__ = False  # not a pytest test despite the name
+
+
+def path_task(robot: Robot, table: dict, base_dir: Path,
+              workpiece: dict | None = None) -> PathTask:
+    """The ``[test_path]`` table read and checked, its nodes placed, nothing solved yet (the
+    arguments of :func:`test_poses_from_table`).
+
+    Raises:
+        ScenarioError: unknown keys or bad values, with the valid ones; more than
+            :data:`MAX_NODES` nodes.
     """
     if not isinstance(table, dict):
         raise ScenarioError(f"[test_path] must be a table, got {table!r}")
@@ -378,6 +442,10 @@ def test_poses_from_table(robot: Robot, table: dict, base_dir: Path,
                     f"[test_path] {key} is given both in {g['file']} and in the table; keep one"
                 )
     s = position.shape[0]
+    fewer = _fewer(kind, table, s)
+    if s > MAX_NODES:  # a polyline's points (nodes, spacing and CSV lines: refused before)
+        raise ScenarioError(f"[test_path] has {s} nodes, more than the supported {MAX_NODES}; "
+                            + fewer)
     if wrench is None:
         wrench = _scenario(lambda: _wrench(table.get("wrench", [0.0] * 6), s, "wrench"))
     if "orientation_rpy" in table:
@@ -387,10 +455,18 @@ def test_poses_from_table(robot: Robot, table: dict, base_dir: Path,
     seed = None
     if "ik_seed" in table:
         seed = _scenario(lambda: robot.check_q(table["ik_seed"], "ik_seed", within_limits=True))
-    return test_poses(robot, position, wrench, rotation, transform_part_to_world=oMp, q_seed=seed)
+    return PathTask(position, wrench, rotation, oMp, seed, fewer)
 
 
-test_poses_from_table.__test__ = False  # not a pytest test despite the name
+def _fewer(kind: str, table: dict, s: int) -> str:
+    """What in ``table`` gives fewer nodes than its ``s``, for people."""
+    if kind == "csv":
+        return f"give fewer lines in the path file {table['file']} (now {s} nodes)"
+    if kind == "polyline" and "spacing" in table:
+        return f"raise [test_path] spacing (now {table['spacing']} m, {s} nodes)"
+    if kind == "polyline" and "nodes" not in table:
+        return f"give fewer [test_path] points or give nodes (now {s} points, each a node)"
+    return f"lower [test_path] nodes (now {s})"
 
 
 def _wrench(value, s: int, what: str) -> np.ndarray:

@@ -173,8 +173,18 @@ def _get(table: dict, key: str, where: str, kind, default=None, required=False):
     return value
 
 
-def load_scenario(path: str | Path) -> Scenario:
-    """Read and check a scenario file (TOML); paths in it are relative to its folder."""
+def load_scenario(path: str | Path, progress=None) -> Scenario:
+    """Read and check a scenario file (TOML); paths in it are relative to its folder.
+
+    Args:
+        progress: ``progress(stage, done, total[, work])`` told of the IK of the test paths
+            (stage ``"path"``, :mod:`robocal.progress`), or None.
+    """
+    from .progress import Reporter, reporting
+
+    if progress is not None:
+        with reporting(Reporter(progress)):
+            return load_scenario(path)
     try:
         path = Path(path)
     except TypeError as err:
@@ -328,7 +338,9 @@ def paths_tables(raw: dict) -> list:
 
 
 def _test_poses(raw: dict, robot: Robot, base_dir: Path):
-    from .paths import test_poses_from_table
+    from .paths import path_task
+    from .planning.budget import check_path_budget
+    from .progress import begin, boundary
 
     qs, ws, ps = [], [], []
     explicit = raw.get("test_poses", [])
@@ -348,11 +360,23 @@ def _test_poses(raw: dict, robot: Robot, base_dir: Path):
         ps.append(robot.tool_point_positions(q)[:1])
     paths = paths_tables(raw)
     workpiece = raw.get("workpiece")
-    for table in paths:
+    tasks = []
+    for k, table in enumerate(paths):  # every path read, its IK estimated before any is solved
+        where = "[test_path]" if len(paths) == 1 else f"[[test_path]] {k + 1} of {len(paths)}:"
         try:
-            poses = test_poses_from_table(robot, table, base_dir, workpiece)
+            tasks.append(path_task(robot, table, base_dir, workpiece))
+            check_path_budget([(t.nodes, t.rows) for t in tasks], robot.dof,
+                              max(tasks, key=lambda t: t.nodes).fewer)
+        except InvalidInput as err:
+            raise ScenarioError(f"{where} {err}") from err
+    if tasks:
+        begin("path", 0, len(tasks))
+    for k, task in enumerate(tasks):
+        try:
+            poses = task.solve(robot)
         except InvalidInput as err:
             raise ScenarioError(f"[test_path] {err}") from err
+        boundary("path", k + 1, len(tasks))
         qs.append(poses.q)
         ws.append(poses.wrench_world)
         ps.append(poses.position_world)
