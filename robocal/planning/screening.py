@@ -141,6 +141,15 @@ def row_grams_soa(U: np.ndarray, V: np.ndarray, symmetric: bool = False) -> np.n
     return out
 
 
+def row_max(v: np.ndarray) -> np.ndarray:
+    """``v.max(axis=1)`` of a tall array with a few columns (n, k), one column at a time (the
+    same values; numpy's reduction over rows of two to four entries is several times slower)."""
+    out = v[:, 0].copy()
+    for j in range(1, v.shape[1]):
+        np.maximum(out, v[:, j], out=out)
+    return out
+
+
 def _inverse(M: np.ndarray) -> np.ndarray:
     cf = scipy.linalg.cho_factor(M, lower=True)
     return scipy.linalg.cho_solve(cf, np.eye(len(M)))
@@ -251,7 +260,7 @@ class MaxScreen(Screen):
         def block(a, b):
             rb = self.rows[a:b]
             Vw = np.matmul(self.Li[a:b], (rb.reshape(-1, self.p) @ A).reshape(b - a, self.r, -1))
-            return (top[None] - (Vw * Vw).reshape(b - a, -1) @ sel).max(axis=1)
+            return row_max(top[None] - (Vw * Vw).reshape(b - a, -1) @ sel)
 
         return self._blocks(block)
 
@@ -261,7 +270,7 @@ class MaxScreen(Screen):
         X = HiJ[None] - np.matmul(Kw.transpose(0, 2, 1), self.Hw[sl])
         Xw = np.matmul(Lti, X)
         back = (Xw * Xw).reshape(n, -1) @ self.sel
-        lb = (self.eta_J[None] - self.add[sl] + back).max(axis=1)
+        lb = row_max(self.eta_J[None] - self.add[sl] + back)
         return np.where(ok, lb, -np.inf)
 
     def _lower_bounds(self, i, current):
