@@ -13,7 +13,8 @@ back towards it.
 :func:`follow_path` solves a path node by node, each node seeded with the previous solution, so the
 branch picked by the seed of node 0 is followed continuously; it reports every node it cannot
 reach, that is singular or where the branch jumps, by raising
-:class:`~robocal.errors.UnreachablePoses`.
+:class:`~robocal.errors.UnreachablePoses`, and the nodes solved to the progress bar
+(:func:`robocal.progress.tick`, unit ``node``).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import pinocchio as pin
 
 from .checks import check_count, check_matrix, check_positive, check_vector
 from .errors import InvalidInput, UnreachablePoses
+from .progress import tick
 from .robot import Robot, _point_jacobians
 
 _MAX_STEP = 0.5  # rad or m, largest joint change of one solver iteration
@@ -317,6 +319,7 @@ def follow_path(
     steps = np.zeros(P.shape[0])
     failures = []
     for i, p in enumerate(P):
+        tick("node", i, len(P))  # nodes solved so far (the progress bar's, robocal.progress)
         R = None if Rs is None else Rs[i]
         res, why = _track(kin, q_prev, x_prev, (p, R), max_joint_step, opts, i == 0)
         qs[i], sigma[i] = res.q, res.sigma_min
@@ -332,6 +335,7 @@ def follow_path(
             steps[i] = float(np.max(np.abs(_joint_difference(res.q, q_prev, continuous))))
         q_prev = res.q
         x_prev = (p, R)
+    tick("node", len(P), len(P))
     if failures:
         raise UnreachablePoses(failures)
     for arr in (qs, sigma, steps):
