@@ -24,7 +24,8 @@ Prints figures measured in one run (ratios, not absolute targets):
    (combined), N = 5k: whole plan and stage times.
 6. Refinement: m = 300 on the paper's 2R arm and m = 100 UR10 combined, block-coordinate against
    the joint SLSQP.
-7. -j 1 against -j 2 (threads over candidate blocks, starts in two processes): same plan bytes.
+7. -j 1 against -j 2 as the CLI runs them (starts in a process pool, threads over candidate
+   blocks), alternated three times: each wall ratio, their median, same plan bytes.
 8. Peak memory (getrusage) of a plan at N = 200k.
 
 Usage: python scripts/bench_planner.py [--robot ur10] [--quick] [--parts 1,2,3,4,...]
@@ -38,7 +39,6 @@ import contextlib
 import functools
 import resource
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -205,13 +205,18 @@ def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def _plan_record(N: int, m: int, workers: int = 1) -> dict:
-    """One whole plan of part 4's set-up: CPU and wall seconds, stage times, plan digest."""
+def _plan_record(N: int, m: int, jobs: int = 1) -> dict:
+    """One whole plan of part 4's set-up: CPU (this process) and wall seconds, stage times,
+    plan digest; ``jobs`` as the CLI's ``-j`` (:func:`robocal.batch.plan_executor`: starts in
+    a process pool, threads over candidate blocks)."""
     import hashlib
+
+    from robocal.batch import plan_executor
 
     problem = combined_problem("ur10")
     c0, t0 = time.process_time(), time.perf_counter()
-    plan = plan_experiments(problem, _options(m, N), workers=workers)
+    with plan_executor(jobs) as (executor, workers):
+        plan = plan_experiments(problem, _options(m, N), executor=executor, workers=workers)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     d = plan_to_dict(plan)
     for key in ("elapsed", "diagnostics"):  # timings differ from run to run
@@ -288,11 +293,7 @@ def part_whole_plans(quick: bool, legacy_up_to: int, baseline: str | None = None
                      f"{old.evaluation.max_rms_error * 1e3:.5f} mm: {t_old / t:.1f}x, "
                      f"same plan: {same}")
         print(line, f"; peak {_peak_mb():.0f} MB", flush=True)
-    N = 5000 if quick else 20000
-    one, two = _plan_record(N, 30, workers=1), _plan_record(N, 30, workers=2)
-    print(f"   -j 1 / -j 2 (threads over candidate blocks), N = {N}, m = 30: {one['wall']:.1f} s"
-          f" / {two['wall']:.1f} s wall: {one['wall'] / two['wall']:.2f}x ({_stage_text(one)} / "
-          f"{_stage_text(two)}), same plan file: {one['digest'] == two['digest']}")
+    jobs_speedup(5000 if quick else 20000, rounds=1)
     rate, gemm = dense_sweep_share()
     print(f"   dense sweep (every candidate evaluated, N = 5000): {rate:.2f} GFLOP/s, "
           f"{rate / gemm:.0%} of numpy's one-thread matrix product ({gemm:.2f} GFLOP/s, same run)")
@@ -349,17 +350,28 @@ def part_refinement(quick: bool):
         print(line, flush=True)
 
 
+def jobs_speedup(N: int, rounds: int = 3) -> None:
+    """-j 1 against -j 2 as the CLI runs them (:func:`_plan_record`), alternated ``rounds``
+    times in this process: each pair's wall ratio, their median, and plan identity."""
+    ratios, same = [], True
+    for k in range(rounds):
+        one, two = _plan_record(N, 30, jobs=1), _plan_record(N, 30, jobs=2)
+        ratios.append(one["wall"] / two["wall"])
+        same = same and one["digest"] == two["digest"]
+        print(f"   -j 1 / -j 2, N = {N}, m = 30, round {k + 1}: {one['wall']:.1f} s / "
+              f"{two['wall']:.1f} s wall: {ratios[-1]:.2f}x ({_stage_text(one)} / "
+              f"{_stage_text(two)}; this process's CPU {one['cpu']:.1f} / {two['cpu']:.1f} s)",
+              flush=True)
+    print(f"   -j 2 speed-up: median {float(np.median(ratios)):.2f}x of {rounds}, same plan "
+          f"file: {same}")
+
+
 def part_jobs(quick: bool):
     N = 5000 if quick else 20000
-    problem = combined_problem("ur10")
-    opts = _options(30, N)
-    print(f"== 7. -j 1 against -j 2, UR10 combined, N = {N}, m = 30")
-    one, t1 = _timed(plan_experiments, problem, opts)
-    with ProcessPoolExecutor(max_workers=2) as ex:
-        two, t2 = _timed(plan_experiments, problem, opts, executor=ex, workers=2)
-    same = dumps_plan(plan_to_dict(one)) == dumps_plan(plan_to_dict(two))
-    print(f"   -j 1 {t1:6.1f} s ({_stages(one)}); -j 2 {t2:6.1f} s ({_stages(two)}): "
-          f"{t1 / t2:.2f}x, same plan bytes: {same}")
+    print(f"== 7. -j 1 against -j 2 (start 0 and its refinement here while the other start runs"
+          f" in a process; threads over candidate blocks in the bound), UR10 combined, N = {N},"
+          " m = 30, alternated")
+    jobs_speedup(N)
 
 
 def part_memory(quick: bool):

@@ -5,7 +5,7 @@ import threading
 import numpy as np
 import pytest
 
-from robocal.planning.parallel import map_blocks
+from robocal.planning.parallel import aside, map_blocks
 
 
 def _block_record(x):
@@ -68,3 +68,13 @@ def test_nested_maps_stay_on_their_thread():
         return np.array(["robocal-block" not in here or set(names) == {here}])
 
     assert map_blocks(outer, 8, 2, 2).all()  # a helper's own map runs on that helper
+
+
+def test_aside_gives_the_value_here_or_on_a_helper():
+    x = np.random.default_rng(1).normal(size=(50, 50))
+    expected = np.linalg.qr(x)[0]
+    for workers in (1, 2, 3):
+        jobs = [aside(workers, lambda a: np.linalg.qr(a)[0], x) for _ in range(5)]
+        for job in jobs:  # some ran on a helper, the rest (not started yet) here
+            assert job.result().tobytes() == expected.tobytes()
+    assert aside(1, threading.current_thread).result() is threading.current_thread()

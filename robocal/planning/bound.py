@@ -34,7 +34,7 @@ import scipy.linalg
 
 from ..criteria.test_pose import test_pose_eta
 from ..progress import tick
-from .parallel import map_blocks
+from .parallel import aside, map_blocks
 
 
 @dataclass(frozen=True)
@@ -105,12 +105,18 @@ def full_gradient(rows: np.ndarray, PR: np.ndarray, workers: int = 1) -> np.ndar
 
 
 ACTIVE_BLOCK = 1024
-"""Candidates per block of the screened bound's products (a block's rows stay in L2)."""
+"""Candidates per block of the screened bound's information matrix (a block's rows stay in L2;
+its partial sums, added in block order, fix the matrix's rounding)."""
+
+FORM_BLOCK = 256
+"""Candidates per block of the quadratic forms: each candidate's value is computed by itself
+(the same bits in any block, checked at 1 to 1 024), so small blocks let a second thread share
+the active set's forms from 512 candidates on."""
 
 
 def quadratic_forms(flat: np.ndarray, A: np.ndarray, r: int, workers: int = 1) -> np.ndarray:
     """``q_c = trace(B_c A B_c^T)`` of candidates whose rows are stacked in ``flat`` (n r, p),
-    by fixed blocks of ``ACTIVE_BLOCK`` (products formed in place: no pool-sized temporaries;
+    by fixed blocks of ``FORM_BLOCK`` (products formed in place: no pool-sized temporaries;
     threads with ``workers > 1``, the same numbers)."""
 
     def block(a, b):
@@ -119,7 +125,7 @@ def quadratic_forms(flat: np.ndarray, A: np.ndarray, r: int, workers: int = 1) -
         W *= X
         return W.reshape(b - a, -1).sum(axis=1)
 
-    return map_blocks(block, len(flat) // r, ACTIVE_BLOCK, workers)
+    return map_blocks(block, len(flat) // r, FORM_BLOCK, workers)
 
 
 def weighted_information(flat: np.ndarray, wa: np.ndarray, r: int,
@@ -282,18 +288,21 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
             cf = scipy.linalg.cho_factor(M, lower=True)
         except np.linalg.LinAlgError:
             break
+        # f_j(w), with the screen beside the active set's forms (which need lambda, not f)
+        f_job = aside(workers if cert is not None else 1, test_pose_eta, cf[0], test_rows)
         P = scipy.linalg.cho_solve(cf, np.eye(p))
-        f = test_pose_eta(cf[0], test_rows)  # f_j(w)
+        if cert is not None:  # the screened certificate works with A = P C_lambda P itself
+            A = P @ (lam @ GG.reshape(s, -1)).reshape(p, p) @ P
+            A = 0.5 * (A + A.T)
+            ga = -quadratic_forms(fa, A, r, workers)
+        f = f_job.result()
         phi = float(f.max())
         if phi < best_ub:
             best_ub = phi
             best_w = np.zeros(N)
             best_w[active] = wa
         f_lam = float(lam @ f)
-        if cert is not None:  # the screened certificate works with A = P C_lambda P itself
-            A = P @ (lam @ GG.reshape(s, -1)).reshape(p, p) @ P
-            A = 0.5 * (A + A.T)
-            ga = -quadratic_forms(fa, A, r, workers)
+        if cert is not None:
             if full:
                 lb = 2 * f_lam - cert.largest_sum(A, active, -ga, m)
         else:

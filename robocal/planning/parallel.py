@@ -23,11 +23,38 @@ _LOCK = threading.Lock()
 
 
 def _executor(workers: int) -> ThreadPoolExecutor:
+    """The ``workers - 1`` helper threads that work beside the calling thread."""
     with _LOCK:
         if workers not in _POOLS:
-            _POOLS[workers] = ThreadPoolExecutor(max_workers=workers,
+            _POOLS[workers] = ThreadPoolExecutor(max_workers=workers - 1,
                                                  thread_name_prefix="robocal-block")
         return _POOLS[workers]
+
+
+def _helpers_free(workers: int) -> bool:
+    """Whether this thread may hand work to helpers (a helper's own work stays on it)."""
+    return workers > 1 and "robocal-block" not in threading.current_thread().name
+
+
+class Aside:
+    """``fn(*args)`` on a helper thread while the caller goes on (:func:`aside`)."""
+
+    def __init__(self, workers: int, fn, *args):
+        self.fn, self.args = fn, args
+        self.future = _executor(workers).submit(fn, *args) if _helpers_free(workers) else None
+
+    def result(self):
+        """fn's value: from the helper, or computed here if no helper had started it."""
+        if self.future is None or self.future.cancel():
+            return self.fn(*self.args)
+        return self.future.result()
+
+
+def aside(workers: int, fn, *args) -> Aside:
+    """Start ``fn(*args)`` beside the caller (on a helper with ``workers > 1``; else it runs
+    when its result is asked for): the same value either way, queued before any later map's
+    help, so that a helper that finishes it joins the map's blocks."""
+    return Aside(workers, fn, *args)
 
 
 class _Blocks:
@@ -67,7 +94,7 @@ def map_blocks(fn, n: int, block: int, workers: int = 1):
     With ``workers > 1`` the calling thread and ``workers - 1`` helper threads take the blocks
     in turn (a block is computed the same way by any thread; a helper's map runs serially)."""
     bounds = [(a, min(a + block, n)) for a in range(0, n, block)]
-    if workers > 1 and len(bounds) > 1 and "robocal-block" not in threading.current_thread().name:
+    if len(bounds) > 1 and _helpers_free(workers):
         blocks = _Blocks(fn, bounds)
         pool = _executor(workers)
         for _ in range(min(workers, len(bounds)) - 1):
