@@ -146,6 +146,15 @@ def test_entry_major_factorisations():
     assert not screening.cholesky_soa(screening.soa(bad))[1][3]
 
 
+@pytest.mark.parametrize("k", [1, 2, 4])
+def test_row_max_is_numpys_max(k):
+    """The screens' column-at-a-time max over a few test poses: numpy's row max, -inf and NaN
+    included."""
+    v = np.random.default_rng(k).normal(size=(40, k))
+    v[3, 0], v[5, -1], v[7] = np.nan, -np.inf, -np.inf
+    np.testing.assert_array_equal(screening.row_max(v), v.max(axis=1))
+
+
 # -- the mean screen ------------------------------------------------------------------------------
 
 def _mean_criteria(G):
