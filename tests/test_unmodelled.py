@@ -142,22 +142,23 @@ def test_identify_predicts_its_parts(arm):
     assert "the data show errors the model does not have" in format_report(ident, "fanuc")
 
 
-@pytest.mark.parametrize("robot_name, seeds, within", [("fanuc_m710ic_50", 10, 8),
-                                                        ("abb_irb6700_200_260", 5, 4)])
-def test_next_calibration_predicted_within_25_percent(robot_name, seeds, within):
+@pytest.mark.parametrize("robot_name, seeds", [("fanuc_m710ic_50", 15),
+                                                ("abb_irb6700_200_260", 10)])
+def test_next_calibration_predicted_within_25_percent(robot_name, seeds):
     """Truths with link sag and joint-periodic errors; u and f estimated by identify from one
-    calibration (30 random poses); the next calibration (30 other poses, run_trial) predicted at
-    200 held-out poses against its realised RMS, per robot.
+    calibration (30 random poses; the floor from the joint errors of known form fitted to its
+    residuals, robocal.identification.joint_errors); the next calibration (30 other poses,
+    run_trial) predicted at 200 held-out poses against its realised RMS, per robot.
 
     Measured (scripts/bench_unmodelled.py, seeds 0-29): FANUC M-710iC ratio predicted/realised
-    mean 0.99, sd 0.12, 28 of 30 within 25 %; ABB IRB 6700 mean 1.06, sd 0.14, 27 of 30. A
-    perfect estimate (the truth's own unmodelled error) still scatters by sd 0.07 / 0.05 (the
-    next calibration's own parameter error and poses; on the ABB it is 4.5 % high on average:
-    the white-noise model of u over-predicts a little). The rest is the 30 poses of the first
-    calibration sampling the pose-to-pose error. Of FANUC seeds 0-9 two miss: seed 5 (0.72; the
-    next calibration realised 198 um where this robot's calibrations give 150-175 um) and seed
-    7 (0.75; the first calibration's poses under-represent the sag). With 93 % (90 %) per seed,
-    8 of 10 (4 of 5) or more happen with probability 0.97 (0.92)."""
+    mean 0.997, sd 0.097, 29 of 30 within 25 % (0.80-1.25; seed 20 at 1.251: the floor 12 %
+    high and the next calibration's test poses 8 % below the workspace's); ABB IRB 6700 mean
+    1.006, sd 0.073, 30 of 30 (0.85-1.21). A perfect estimate (the truth's own unmodelled error)
+    still scatters by sd 0.074 / 0.054 (the next calibration's own parameter error and poses).
+    Before the fitted joint errors (the residual scatter referred to the workspace by a
+    regression): 28 and 27 of 30, sd 0.12 and 0.14. Here seeds 0-14 (FANUC: 0.80-1.14, mean
+    0.975, sd 0.090) and 0-9 (ABB: 0.92-1.12, mean 1.015, sd 0.075): all within 25 %, mean
+    within 6 % and sd below 0.12."""
     bench = load_script("bench_unmodelled")  # the experiment its figures were measured with
     robot = robocal.load_robot(robot_name)
     model = build_model(robot, "geometric", get_measurement("position"), 0, 1.0)
@@ -167,11 +168,12 @@ def test_next_calibration_predicted_within_25_percent(robot_name, seeds, within)
     for seed in range(seeds):
         r = bench.one_seed(model, ref, sources, seed, 30, 200, SIGMA, workspaces=(True,))
         assert r["est"][True].significant  # the data show errors the model lacks
+        assert r["est"][True].joint_error_floor is not None  # the fitted joint errors' floor
         ratios.append(r["ratio"][True])
         noise_only.append(r["noise_ratio"][True])
     ratios = np.array(ratios)
-    assert np.sum(np.abs(ratios - 1) <= 0.25) >= within, ratios.round(2)
-    assert abs(np.mean(ratios) - 1) < 0.12, ratios.round(2)
+    assert np.all(np.abs(ratios - 1) <= 0.25), ratios.round(2)
+    assert abs(np.mean(ratios) - 1) < 0.06 and np.std(ratios) < 0.12, ratios.round(2)
     assert max(noise_only) < 0.3  # without the terms: far too low
 
 

@@ -28,6 +28,9 @@ import numpy as np
 from ..models.gravity import GravityTorques, arm_mass
 from ..models.kinematics import chain_kinematics, skew
 
+NEGLIGIBLE = 1e-4
+"""A term whose column is this small against the largest of its kind is left out."""
+
 RANK_TOLERANCE = 1e-2
 """A term is kept when the part of its (unit-RMS) column outside the span of the model's columns
 and of the terms kept before it is at least this large (relative)."""
@@ -103,15 +106,20 @@ def workspace_columns(R, q_ref: np.ndarray) -> np.ndarray:
     return S - Q @ (Q.T @ S)
 
 
-def independent(Jw: np.ndarray, S: np.ndarray) -> np.ndarray:
+def independent(Jw: np.ndarray, S: np.ndarray, kinds=None) -> np.ndarray:
     """Indices of the columns of S kept (module docstring): greedy, in order, each one's unit-RMS
-    column outside the span of Jw and of the columns kept before it."""
+    column outside the span of Jw and of the columns kept before it. With ``kinds`` (one label
+    per column), a column below :data:`NEGLIGIBLE` times the largest of its kind is no term (a
+    joint whose axis passes through the measured point)."""
     Q, _ = np.linalg.qr(Jw)
+    norms = np.linalg.norm(S, axis=0)
+    kinds = np.zeros(S.shape[1]) if kinds is None else np.asarray(kinds)
+    largest = {k: float(norms[kinds == k].max()) for k in set(kinds.tolist())}
     kept: list[int] = []
     for c in range(S.shape[1]):
         col = S[:, c]
-        norm = float(np.linalg.norm(col))
-        if norm == 0:
+        norm = float(norms[c])
+        if norm == 0 or norm <= NEGLIGIBLE * largest[kinds[c].item()]:
             continue
         rest = col / norm - Q @ (Q.T @ (col / norm))
         size = float(np.linalg.norm(rest))
@@ -159,7 +167,7 @@ def fit_joint_errors(R, Jw, fw, frames, sigma, D0, pos, group, experiment, ids, 
 
     S_all = fit_rows(R, frames, sigma)
     names = terms(R.model.robot)
-    keep = independent(Jw, S_all)
+    keep = independent(Jw, S_all, [n.split(".")[0] for n in names])
     rows = float(np.sum(pos)) - Jw.shape[1]
     if rows - len(keep) < MIN_DOF_PER_TERM * len(keep):  # too few rows: the sag terms alone
         keep = np.array([c for c in keep if names[c].startswith("sag.")], dtype=int)
@@ -222,5 +230,5 @@ def _extended_fit(Jx, fw, sigma, D0, pos, group, experiment, ids, Q, t):
     return terms2, (Y - u2 * B) / np.mean(B) + u2, u2
 
 
-__all__ = ["MIN_DOF_PER_TERM", "RANK_TOLERANCE", "JointErrorFit", "basis", "fit_joint_errors",
+__all__ = ["MIN_DOF_PER_TERM", "NEGLIGIBLE", "RANK_TOLERANCE", "JointErrorFit", "basis", "fit_joint_errors",
            "fit_rows", "independent", "terms", "workspace_columns"]

@@ -48,15 +48,18 @@ Jw)^-1`` and the hat matrix ``H = Jw C Jw^T``:
   absorbs there, ``x^T Q x - tr(Q cov x)``; the rest is the hat-corrected scatter of that
   extended fit (3 u_rem^2, referred as above). Then ``accuracy_floor`` is f, ``unmodelled_error``
   f / sqrt(3), both with a jackknife standard error over the experiments (each fold refitted).
-  The floor is then within 6 % (sd) of the truth's on the simulated robots (it was 11-13 %).
+  Against the truth's own floor (scripts/bench_unmodelled.py --oracle, 30 seeds) it is then
+  1.00 sd 0.058 on the simulated FANUC, 0.97 sd 0.052 on the ABB (sd 0.11 and 0.13 before).
 
 Standard errors treat the experiments as the sample (so they include the pose-to-pose scatter,
 not only the noise): u^2's is a jackknife over the experiments (each fold refitted by one
 Gauss-Newton step with its own hat matrix: how much the fit absorbs of d changes with the poses
 too; the scatter of the per-experiment terms alone understated it 1.5-fold), f^2's the scatter of
-its per-experiment terms (regression residuals). Against the truth's own unmodelled error on 30
-simulated FANUC robots the errors are 1.14 (u) and 1.13 (f) stated standard errors RMS
-(scripts/bench_unmodelled.py --oracle). ``significant``: u^2 above twice its standard error.
+its per-experiment terms (regression residuals); with the fitted joint errors, a jackknife of
+the whole estimate. Against the truth's own unmodelled error on 30 simulated robots the errors
+of f are, in stated standard errors, mean -0.06 sd 0.78 (FANUC) and -0.66 sd 1.00 (ABB)
+(scripts/bench_unmodelled.py --oracle; 1.13 RMS on the FANUC before the fitted joint errors).
+``significant``: u^2 above twice its standard error.
 """
 
 from __future__ import annotations
