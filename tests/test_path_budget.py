@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from problems import TtyBuffer
 
 import robocal
 from robocal import paths
@@ -25,6 +26,7 @@ from robocal.planning.budget import (
     path_ik_bytes,
     path_ik_seconds,
 )
+from robocal.progress import StageProgress
 from robocal.scenario import load_scenario
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "scripts" / "examples" / "paper_2r_five.toml"
@@ -151,6 +153,18 @@ def test_the_nodes_are_counted_to_the_end_and_change_nothing(tmp_path, monkeypat
     assert boundaries == [("path", 1, 1)]  # a three-argument callable: the boundary only
     for a in (loud, quiet):
         assert a.problem.test_q.tobytes() == plain.problem.test_q.tobytes()
+
+
+def test_the_bar_counts_the_nodes_and_draws_nothing_before(tmp_path, monkeypatch):
+    monkeypatch.setattr(progress_module, "MIN_INTERVAL", 0.0)
+    out = TtyBuffer()
+    bars = StageProgress(stream=out, first=None)
+    assert bars.enabled and not bars.bars and out.getvalue() == ""
+    load_scenario(paper_file(tmp_path, SEGMENT.format(nodes=40)), progress=bars)
+    bars.close()
+    text = out.getvalue()
+    assert "path:" in text and "20/40 nodes" in text and "40/40 nodes" in text
+    assert "pool" not in text
 
 
 # -- follow_path's kinematics --------------------------------------------------------------------
