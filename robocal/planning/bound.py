@@ -262,7 +262,8 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
     GG = np.einsum("sap,saq->spq", test_rows, test_rows)  # (s, p, p)
     w = np.full(N, m / N)
     lam = np.full(s, 1.0 / s)
-    best_lb, best_ub, best_w, best_lam = 0.0, np.inf, w.copy(), lam.copy()
+    best_lb, best_ub, best_lam = 0.0, np.inf, lam.copy()
+    best_support = (np.arange(N), w.copy())  # the best weights: (candidates, their weights)
     t0 = time.perf_counter()
     it = 0
     active = np.arange(N)  # candidates whose weight is still worth computing with
@@ -299,8 +300,7 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         phi = float(f.max())
         if phi < best_ub:
             best_ub = phi
-            best_w = np.zeros(N)
-            best_w[active] = wa
+            best_support = (active, wa)  # both are replaced, never changed in place
         f_lam = float(lam @ f)
         if cert is not None:
             if full:
@@ -331,6 +331,8 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         lam /= lam.sum()
         # multiplicative algorithm for the L-optimal design of C_lambda, capped at 1
         wa = _cap_to_simplex(wa * np.maximum(-ga, 0.0) / f_lam, m)
+    best_w = np.zeros(N)
+    best_w[best_support[0]] = best_support[1]
     best_w.setflags(write=False)
     best_lam.setflags(write=False)
     return RelaxationBound(float(best_lb), float(best_ub), best_w, it, best_lam)

@@ -174,8 +174,9 @@ def plan_experiments(problem: Problem, options: PlannerOptions, executor: Execut
         problem: model, noise, test poses and constraints.
         options: number of experiments, criterion, search effort, seed.
         executor: optional ``concurrent.futures`` executor for the exchange starts after the
-            first; this process runs the first (the bound seeds it: mostly the best) and
-            refines its design while the others run (kept if it is the best one).
+            first; this process runs the first (the bound seeds it: mostly the best) on
+            ``workers`` threads, then refines its design while the others run on the executor
+            (kept if it is the best one).
         progress: optional callable ``progress(stage: str, done: int, total: int)``, called at
             the stage boundaries; one that takes a fourth argument also gets the work done
             inside the stages (:class:`robocal.progress.Work`: the bound's and the
@@ -196,7 +197,7 @@ def plan_experiments(problem: Problem, options: PlannerOptions, executor: Execut
     ``blas_threads`` (default 1; None leaves the BLAS alone) limits it while planning, and makes
     the plan independent of the machine's thread count. Parallelism comes from ``executor``
     (the starts: a process pool, or a Dask ``client.get_executor()``) and ``workers`` (threads
-    over fixed candidate blocks in the bound and the exchange of a serial start,
+    over fixed candidate blocks in the bound and the exchange of the starts run here,
     :mod:`robocal.planning.parallel`): the plan is the same for any of them.
     """
     from threadpoolctl import threadpool_limits
@@ -259,14 +260,15 @@ def _plan(problem: Problem, options: PlannerOptions, executor, report: Reporter,
                     results.append(_start_task(pool.rows, criteria, m, seed, sd,
                                                options.max_sweeps, workers))
                     report("exchange", k + 1, len(seeds))
-            else:  # starts 1.. on the executor while this process runs start 0 and, when
-                # the bound seeded it (mostly the best then), refines its design, muted
+            else:  # start 0 here on ``workers`` threads, then starts 1.. on the executor
+                # while this process refines start 0's design when the bound seeded it
+                # (mostly the best then), muted
+                results.append(_start_task(pool.rows, criteria, m, seeds[0], seed_designs[0],
+                                           options.max_sweeps, workers))
+                report("exchange", 1, len(seeds))
                 futures = [executor.submit(_start_task, pool.rows, criteria, m, seed, sd,
                                            options.max_sweeps)
                            for seed, sd in zip(seeds[1:], seed_designs[1:])]
-                results.append(_start_task(pool.rows, criteria, m, seeds[0], seed_designs[0],
-                                           options.max_sweeps))
-                report("exchange", 1, len(seeds))
                 if refining and seed_designs[0] and not all(f.done() for f in futures):
                     t_early = time.perf_counter()
                     with reporting(None):
