@@ -172,7 +172,7 @@ def test_absurd_pools_are_refused_before_any_work(paper, changes, match):
 
 def test_absurd_time_names_the_stage_and_key(paper):
     opt = replace(paper.options, candidates=2000, starts=10**6)
-    with pytest.raises(InvalidInput, match=r"would take about .* \(exchange: .*more than the 1 days "
+    with pytest.raises(InvalidInput, match=r"would take about .* \(exchange: .*more than the 1 day "
                                            r"robocal accepts; .*starts \(now 1000000\)"):
         check_budget(paper.problem, opt, available=10**15)
     assert estimate(paper.problem, replace(paper.options, refine=False)).stage_seconds["refine"] == 0

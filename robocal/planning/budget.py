@@ -202,7 +202,8 @@ def _size(b: float) -> str:
 
 def _duration(s: float) -> str:
     if s >= 86400:
-        return f"{s / 86400:.3g} days"
+        days = f"{s / 86400:.3g}"
+        return f"{days} day" if days == "1" else f"{days} days"
     if s >= 3600:
         return f"{s / 3600:.3g} h"
     if s >= 60:
