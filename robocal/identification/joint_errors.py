@@ -178,17 +178,18 @@ def fit_joint_errors(R, Jw, fw, frames, sigma, D0, pos, group, experiment, ids, 
     K = workspace_columns(R, q_ref)[:, keep] / norm
     Q = K.T @ K / len(q_ref)
     t = len(keep)
-    full = _extended_fit(Jx, fw, sigma, D0, pos, group, experiment, ids, Q, t)
+    index = {x: i for i, x in enumerate(ids)}
+    code = np.array([index[x] for x in experiment])
+    full = _extended_fit(Jx, fw, sigma, D0, pos, group, code, len(ids), Q, t)
     if full is None:
         return None
     terms2, u2_terms, _ = full
     u2_rem, _, _ = _regression_mean(u2_terms, g, g_ref)
     values = []
-    for x in ids:  # jackknife: the same estimate without each experiment
-        keep_rows = experiment != x
+    for i in range(len(ids)):  # jackknife: the same estimate without each experiment
+        keep_rows = code != i
         fold = _extended_fit(Jx[keep_rows], fw[keep_rows], sigma, D0[keep_rows],
-                             pos[keep_rows], group[keep_rows], experiment[keep_rows],
-                             [y for y in ids if y != x], Q, t)
+                             pos[keep_rows], group[keep_rows], code[keep_rows], len(ids), Q, t)
         if fold is not None:
             values.append(fold[0] + 3 * fold[2])
     n = len(values)
@@ -197,10 +198,11 @@ def fit_joint_errors(R, Jw, fw, frames, sigma, D0, pos, group, experiment, ids, 
     return JointErrorFit(terms2 + 3 * u2_rem, std, terms2, tuple(names[c] for c in keep))
 
 
-def _extended_fit(Jx, fw, sigma, D0, pos, group, experiment, ids, Q, t):
+def _extended_fit(Jx, fw, sigma, D0, pos, group, code, count, Q, t):
     """One linear least-squares step with the terms' columns (the last t of Jx): (the terms'
-    bias-corrected share, the per-experiment terms of u_rem^2, u_rem^2), or None when the
-    rows do not identify every unknown."""
+    bias-corrected share, the per-experiment terms of u_rem^2 (count of them; an experiment
+    without rows has a term u_rem^2), u_rem^2), or None when the rows do not identify every
+    unknown."""
     from .unmodelled import _expected_squares
 
     Ax = Jx.T @ Jx
@@ -218,8 +220,9 @@ def _extended_fit(Jx, fw, sigma, D0, pos, group, experiment, ids, Q, t):
     Sg = np.zeros((len(groups), Jx.shape[1]))
     np.add.at(Sg, index, Jx[pos])
     a, b = _expected_squares(Jx, Cx, D0, pos, local, Sg)
-    Y = np.array([np.sum((fx**2 - a)[pos & (experiment == x)]) for x in ids]) * sigma**2
-    B = np.array([np.sum(b[pos & (experiment == x)]) for x in ids])
+    # per experiment (code: each row's index in the full fit's experiments): position row sums
+    Y = np.bincount(code[pos], weights=(fx**2 - a)[pos], minlength=count) * sigma**2
+    B = np.bincount(code[pos], weights=b[pos], minlength=count)
     if np.sum(B) <= 0:
         return None
     u2 = float(np.sum(Y) / np.sum(B))
@@ -230,5 +233,5 @@ def _extended_fit(Jx, fw, sigma, D0, pos, group, experiment, ids, Q, t):
     return terms2, (Y - u2 * B) / np.mean(B) + u2, u2
 
 
-__all__ = ["MIN_DOF_PER_TERM", "NEGLIGIBLE", "RANK_TOLERANCE", "JointErrorFit", "basis", "fit_joint_errors",
-           "fit_rows", "independent", "terms", "workspace_columns"]
+__all__ = ["MIN_DOF_PER_TERM", "NEGLIGIBLE", "RANK_TOLERANCE", "JointErrorFit", "basis",
+           "fit_joint_errors", "fit_rows", "independent", "terms", "workspace_columns"]
