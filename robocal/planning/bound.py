@@ -91,6 +91,12 @@ def _cap_to_simplex(w: np.ndarray, m: float) -> np.ndarray:
 GRADIENT_BLOCK = 8192
 """Candidates per block of the full gradient (memory: a block's products, not the pool's)."""
 
+FORM_BLOCK = 256
+"""Candidates per block of the quadratic forms: each candidate's value is computed by itself
+(with A of p x p: the same bits in any block, checked at 1 to 1 024 with OpenBLAS 0.3.30
+SkylakeX; not so for products with a few columns), so small blocks let a second thread share
+the active set's forms from 512 candidates on."""
+
 
 def full_gradient(rows: np.ndarray, PR: np.ndarray, workers: int = 1) -> np.ndarray:
     """``g_c = -||B~_c M^-1 R||^2`` for every candidate, in fixed blocks (threads with
@@ -107,11 +113,6 @@ def full_gradient(rows: np.ndarray, PR: np.ndarray, workers: int = 1) -> np.ndar
 ACTIVE_BLOCK = 1024
 """Candidates per block of the screened bound's information matrix (a block's rows stay in L2;
 its partial sums, added in block order, fix the matrix's rounding)."""
-
-FORM_BLOCK = 256
-"""Candidates per block of the quadratic forms: each candidate's value is computed by itself
-(the same bits in any block, checked at 1 to 1 024), so small blocks let a second thread share
-the active set's forms from 512 candidates on."""
 
 
 def quadratic_forms(flat: np.ndarray, A: np.ndarray, r: int, workers: int = 1) -> np.ndarray:
@@ -290,7 +291,7 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         except np.linalg.LinAlgError:
             break
         # f_j(w), with the screen beside the active set's forms (which need lambda, not f)
-        f_job = aside(workers if cert is not None else 1, test_pose_eta, cf[0], test_rows)
+        f_job = aside(workers, test_pose_eta, cf[0], test_rows)
         P = scipy.linalg.cho_solve(cf, np.eye(p))
         if cert is not None:  # the screened certificate works with A = P C_lambda P itself
             A = P @ (lam @ GG.reshape(s, -1)).reshape(p, p) @ P
@@ -318,7 +319,8 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
                 sel = np.argpartition(g, m - 1)[:m] if m < N else np.arange(N)
                 lb = 2 * f_lam + float(g[sel].sum())
                 ga = g[active]
-            else:
+            else:  # (one product: with few test poses R has few columns, and the BLAS's
+                # rounding of a candidate's row can then depend on the block it is in)
                 ga = -np.sum(((fa @ PR) ** 2).reshape(len(active), -1), axis=1)
         if full and lb > best_lb:
             best_lb, best_lam = lb, lam.copy()
