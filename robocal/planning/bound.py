@@ -227,6 +227,10 @@ class CertificateScreen:
         return float(np.sort(np.partition(q, self.N - m)[self.N - m :]).sum())
 
 
+ASIDE_WORK = 1 << 17
+"""Multiply-adds of the test poses' eta (s r0 p^2) from which it runs on a helper thread with
+``workers > 1`` (below, the hand-off costs more than the work)."""
+
 TIME_LIMIT = 60.0
 """Seconds after which :func:`relaxation_bound` stops by default (its bound stays valid)."""
 
@@ -291,7 +295,8 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
         except np.linalg.LinAlgError:
             break
         # f_j(w), with the screen beside the active set's forms (which need lambda, not f)
-        f_job = aside(workers, test_pose_eta, cf[0], test_rows)
+        f_job = aside(workers if s * r0 * p * p >= ASIDE_WORK else 1, test_pose_eta, cf[0],
+                      test_rows)
         P = scipy.linalg.cho_solve(cf, np.eye(p))
         if cert is not None:  # the screened certificate works with A = P C_lambda P itself
             A = P @ (lam @ GG.reshape(s, -1)).reshape(p, p) @ P
