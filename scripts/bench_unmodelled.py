@@ -13,17 +13,30 @@ the residuals (:mod:`robocal.identification.joint_errors`); without it, from the
 own poses. ``--oracle`` adds what a perfect estimate would predict (the truth's own unmodelled error,
 from a noise-free fit over 300 poses, at 1000 poses): the next calibration's own scatter.
 
+``--variant`` adds to the truth an error outside the family the joint errors fit (sag under the
+weight, once-per-turn): ``harmonic2`` the twice-per-turn part of ``joint_periodic`` four times its
+default (``second`` 2: scale 6e-5 rad, gear tooth and strain-wave errors), ``backlash``
+``gravity_backlash`` (half backlash 5e-5 rad scale, flank set by the sign of the gravity torque),
+``thermal`` ``thermal_scale`` (link expansion 2e-5 RMS drifting from pose to pose). The other
+sources draw the same numbers in every variant. Three estimators in the same run: ``ws`` (the
+workspace reference with the fitted joint errors, what identify does), ``old`` (the workspace
+reference without them: identify's fallback, the estimator before them) and ``cal`` (no workspace
+reference: the calibration's own poses).
+
     python scripts/bench_unmodelled.py --seeds 30
+    python scripts/bench_unmodelled.py --seeds 20 --oracle --variant backlash
 """
 
 from __future__ import annotations
 
 import argparse
+from unittest import mock
 
 import numpy as np
 
 import robocal
 from robocal.identification import identify, simulate_measurements
+from robocal.identification import unmodelled as unmodelled_module
 from robocal.measurements import get_measurement
 from robocal.models import build_model
 from robocal.simulation.source import get_source
@@ -31,6 +44,30 @@ from robocal.simulation.trial import TrialSetup, run_trial
 from robocal.simulation.truth import draw_truth, reference_model
 
 SOURCES = ("placement", "tool_point", "link_sag", "joint_periodic")
+
+VARIANTS = {  # name: (source, settings) changed or added to SOURCES' defaults
+    "default": (),
+    "harmonic2": (("joint_periodic", {"second": 2.0}),),
+    "backlash": (("gravity_backlash", None),),
+    "thermal": (("thermal_scale", None),),
+}
+
+ESTIMATORS = ("ws", "old", "cal")
+
+
+def truth_sources(variant: str):
+    """The error sources of one variant (module docstring)."""
+    settings = {name: None for name in SOURCES}
+    settings.update(dict(VARIANTS[variant]))
+    return tuple(get_source(name, table) for name, table in settings.items())
+
+
+def estimate(model, table, sigma, estimator: str):
+    """identify's unmodelled estimate with one estimator (module docstring)."""
+    if estimator == "old":
+        with mock.patch.object(unmodelled_module, "fit_joint_errors", lambda *a, **k: None):
+            return identify(model, table, sigma).unmodelled
+    return identify(model, table, sigma, workspace_reference=estimator == "ws").unmodelled
 
 
 def zeros(q):
@@ -49,17 +86,16 @@ def oracle_floor(model, reference, sources, seed: int, sigma: float) -> float:
 
 
 def one_seed(model, reference, sources, seed: int, poses: int, test_poses: int, sigma: float,
-             oracle: bool = False, workspaces=(True, False)) -> dict:
+             oracle: bool = False, estimators=ESTIMATORS) -> dict:
     """One drawn robot: u and f estimated by identify from a calibration of ``poses`` random
-    poses (with and without the workspace reference, as ``workspaces`` asks), the next
+    poses (with each of ``estimators``, module docstring), the next
     calibration (other poses) predicted at ``test_poses`` held-out poses against its realised
     RMS error: ``ratio`` and ``noise_ratio`` (the prediction without the terms) per choice."""
     robot = model.robot
     truth = draw_truth(reference, sources, seed, 0)
     q1 = robot.random_configurations(poses, np.random.default_rng([seed, 1]))
     table = simulate_measurements(truth, q1, zeros(q1), sigma, np.random.default_rng([seed, 2]))
-    est = {w: identify(model, table, sigma, workspace_reference=w).unmodelled
-           for w in workspaces}
+    est = {w: estimate(model, table, sigma, w) for w in estimators}
     q2 = robot.random_configurations(poses, np.random.default_rng([seed, 3]))
     tq = robot.random_configurations(test_poses, np.random.default_rng([seed, 4]))
     after = run_trial(TrialSetup(model, reference, sources, q2, zeros(q2), tq, zeros(tq), sigma,
@@ -93,27 +129,30 @@ def main(argv=None) -> int:
     parser.add_argument("--test-poses", type=int, default=200)
     parser.add_argument("--sigma", type=float, default=2e-5, help="tracker noise, m")
     parser.add_argument("--oracle", action="store_true")
+    parser.add_argument("--variant", choices=sorted(VARIANTS), default="default",
+                        help="an error outside the fitted family added to the truth")
     args = parser.parse_args(argv)
     robot = robocal.load_robot(args.robot)
     model = build_model(robot, args.model, get_measurement("position"), 0, 1.0)
     reference = reference_model(model)
-    sources = tuple(get_source(n) for n in SOURCES)
+    sources = truth_sources(args.variant)
     print(f"{args.robot}, {args.model} model, {args.poses} poses per calibration, "
-          f"{args.test_poses} held-out poses, sigma {args.sigma * 1e3:g} mm; um = micrometres")
-    print("seed   u_ws    f_ws +- std   u_cal  f_cal  realised | ratio ws  cal" +
-          ("  oracle" if args.oracle else ""))
+          f"{args.test_poses} held-out poses, sigma {args.sigma * 1e3:g} mm, truth variant "
+          f"{args.variant}; um = micrometres")
+    print("seed   u_ws    f_ws +- std   f_old  f_cal  realised | ratio ws  old  cal" +
+          ("  oracle  f_oracle" if args.oracle else ""))
     ratios: dict = {}
     z, z_u, rel = [], [], []
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         r = one_seed(model, reference, sources, seed, args.poses, args.test_poses, args.sigma,
                      args.oracle)
-        ws, cal = r["est"][True], r["est"][False]
+        ws, old, cal = (r["est"][w] for w in ESTIMATORS)
         line = (f"{seed:4d} {ws.unmodelled_error * 1e6:6.1f} {ws.accuracy_floor * 1e6:7.1f} +- "
-                f"{ws.accuracy_floor_std * 1e6:5.1f} {cal.unmodelled_error * 1e6:6.1f} "
+                f"{ws.accuracy_floor_std * 1e6:5.1f} {old.accuracy_floor * 1e6:6.1f} "
                 f"{cal.accuracy_floor * 1e6:6.1f} {r['realised'] * 1e6:9.1f} | "
-                f"{r['ratio'][True]:8.2f} {r['ratio'][False]:4.2f}")
+                f"{r['ratio']['ws']:8.2f} {r['ratio']['old']:4.2f} {r['ratio']['cal']:4.2f}")
         if args.oracle:
-            line += f"  {r['ratio']['oracle']:6.2f}"
+            line += f"  {r['ratio']['oracle']:6.2f}  {r['oracle_floor'] * 1e6:8.1f}"
             rel.append(ws.accuracy_floor / r["oracle_floor"])
             z.append((ws.accuracy_floor - r["oracle_floor"]) / max(ws.accuracy_floor_std, 1e-12))
             z_u.append((ws.unmodelled_error - r["oracle_floor"] / np.sqrt(3))
@@ -121,7 +160,8 @@ def main(argv=None) -> int:
         print(line, flush=True)
         for key, value in r["ratio"].items():
             ratios.setdefault(key, []).append(value)
-    names = {True: "workspace reference", False: "calibration poses", "oracle": "oracle"}
+    names = {"ws": "joint errors (ws)", "old": "without them (old)", "cal": "calibration poses",
+             "oracle": "oracle"}
     for key, values in ratios.items():
         v = np.array(values)
         print(f"{names[key]:>20}: ratio predicted/realised mean {v.mean():.3f}, sd {v.std():.3f}, "

@@ -14,7 +14,10 @@ source write into one :class:`TruthDraft` (a mutable workspace, like
 * append to ``draft.joint_torques`` a function ``tau(robot, q) -> tau`` (N·m or N per chain joint,
   shape (n,)) of the true robot (:class:`~robocal.Robot`, placement errors applied) at its deflected
   joint positions ``q``: extra static loads the joints deflect under, ``dq = K (J^T W + sum tau)``
-  (link weights, cable forces).
+  (link weights, cable forces);
+* append to ``draft.frame_errors`` a function ``e(q_command, oMt) -> oMt`` of the command and the
+  true tool frame (:class:`pinocchio.SE3`, world): the frame the tracker sees instead (errors of
+  the tool's place that no joint position expresses, such as a thermal scale of the links).
 
 Each source is a frozen dataclass whose fields are its sizes (SI; the defaults are what a
 calibration engineer would assume for a serviced industrial arm), with a class-level ``name`` (its
@@ -60,6 +63,10 @@ JointTorque = Callable[[object, np.ndarray], np.ndarray]
 """``tau(robot, q) -> tau``: extra joint torque (N·m or N per chain joint) of the true robot at
 its deflected joint positions."""
 
+FrameError = Callable[[np.ndarray, object], object]
+"""``e(q_command, oMt) -> oMt``: the tool frame (:class:`pinocchio.SE3`, world) the tracker sees
+at a command instead of the true robot's ``oMt``."""
+
 
 @dataclass
 class TruthDraft:
@@ -71,6 +78,7 @@ class TruthDraft:
         full_values: values of ``reference.full_parameters`` (physical units), writable.
         joint_errors: joint position error functions (see the module docstring).
         joint_torques: extra joint torque functions (see the module docstring).
+        frame_errors: tool frame error functions (see the module docstring).
         notes: what each source drew, for reports (JSON-friendly values).
     """
 
@@ -78,6 +86,7 @@ class TruthDraft:
     full_values: np.ndarray
     joint_errors: list[JointError] = field(default_factory=list)
     joint_torques: list[JointTorque] = field(default_factory=list)
+    frame_errors: list[FrameError] = field(default_factory=list)
     notes: dict = field(default_factory=dict)
 
     @property
@@ -189,5 +198,5 @@ def default_sources() -> tuple[ErrorSource, ...]:
     return tuple(cls() for cls in source_classes().values() if cls.enabled_by_default)
 
 
-__all__ = ["ErrorSource", "JointError", "JointTorque", "SOURCES", "TruthDraft",
+__all__ = ["ErrorSource", "FrameError", "JointError", "JointTorque", "SOURCES", "TruthDraft",
            "default_sources", "get_source", "register_source", "source_classes"]

@@ -7,7 +7,8 @@
   compliance; the scenario's measurement) applied with the drawn full values
   (:class:`~robocal.models.AppliedModel`);
 * joint position errors ``e(q_command)`` (rad or m) added to the command;
-* extra joint torques ``tau(robot, q)`` (N·m or N) the joints deflect under besides the wrench.
+* extra joint torques ``tau(robot, q)`` (N·m or N) the joints deflect under besides the wrench;
+* tool frame errors ``e(q_command, oMt)``: the frame the tracker sees instead of the true one.
 
 The joints of the true robot sit at ``q = q_command + sum e(q_command) + dq`` with the deflection
 ``dq = K (J_load(q)^T W + sum tau(robot, q))`` solved by fixed-point iteration (K the true
@@ -38,12 +39,14 @@ class TrueRobot:
             values.
         joint_errors, joint_torques: the drawn joint position errors and extra torques.
         notes: what each source drew (JSON-friendly).
+        frame_errors: the drawn tool frame errors (applied in order after the kinematics).
     """
 
     applied: AppliedModel
     joint_errors: tuple = ()
     joint_torques: tuple = ()
     notes: dict | None = None
+    frame_errors: tuple = ()
 
     @property
     def robot(self):
@@ -74,7 +77,10 @@ class TrueRobot:
         for q, w in zip(qs, ws):
             pin.framesForwardKinematics(robot.model, data,
                                         robot.to_pinocchio(self.joint_positions(q, w)))
-            yield data.oMf[robot.tool_frame_id]
+            oMt = data.oMf[robot.tool_frame_id]
+            for e in self.frame_errors:
+                oMt = e(np.asarray(q, dtype=float), oMt)
+            yield oMt
 
     def measure(self, qs, wrench_world=None) -> np.ndarray:
         """What the measurement reads at each command (its ``read`` form; world = tracker)."""
@@ -138,7 +144,7 @@ def draw_truth(reference: IdentificationModel, sources, seed: int, trial: int = 
         source.draw(draft, source_rng(seed, trial, source))
     applied = reference.apply(full_values=draft.full_values)
     return TrueRobot(applied, tuple(draft.joint_errors), tuple(draft.joint_torques),
-                     dict(draft.notes))
+                     dict(draft.notes), tuple(draft.frame_errors))
 
 
 __all__ = ["TrueRobot", "draw_truth", "nominal_full_values", "reference_model", "source_rng"]
