@@ -60,13 +60,15 @@ def dask_session(scheduler: str, timeout: float | None = None):
 def plan_executor(jobs: int = 1, scheduler: str | None = None, timeout: float | None = None):
     """``(executor, workers)`` for :func:`robocal.plan_experiments`: the cluster's executor for
     the starts with a scheduler (reached within ``timeout`` s, :func:`dask_client`); with
-    ``jobs > 1`` a process pool for the starts and ``jobs`` threads over candidate blocks in the
-    serial stages; else (None, 1)."""
+    ``jobs > 1`` a process pool for the starts after the first and ``jobs`` threads over
+    candidate blocks in the stages run here (the bound, the first start); else (None, 1)."""
     if scheduler:
         with dask_session(scheduler, timeout) as client:
             yield client.get_executor(), max(1, jobs)
     else:
         with process_pool(jobs) as executor:
+            if executor is not None:  # a fork pool starts every worker at its first task:
+                executor.submit(int)  # now, before the planner's block threads exist
             yield executor, max(1, jobs)
 
 
