@@ -1,10 +1,16 @@
-"""map_blocks: the same blocks, in the same order, for any number of workers."""
+"""-j N inside a plan: map_blocks and aside give the same numbers for any number of threads, and
+the planner's executor path (start 0 refined while the others run) gives the serial plan."""
 
 import threading
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import replace
 
 import numpy as np
 import pytest
+from problems import paper_scenario
 
+from robocal.plan_file import dumps_plan, plan_to_dict
+from robocal.planning import planner
 from robocal.planning.parallel import aside, map_blocks
 
 
@@ -78,3 +84,37 @@ def test_aside_gives_the_value_here_or_on_a_helper():
         for job in jobs:  # some ran on a helper, the rest (not started yet) here
             assert job.result().tobytes() == expected.tobytes()
     assert aside(1, threading.current_thread).result() is threading.current_thread()
+
+
+@pytest.mark.parametrize("first_wins", [True, False])
+def test_executor_plan_is_the_serial_one_whichever_start_wins(monkeypatch, first_wins):
+    """With an executor, start 0 (the bound's) is refined while the others run; the plan is the
+    serial one whether that refinement is kept or another start wins and is refined after."""
+    scenario = paper_scenario(5)
+    options = replace(scenario.options, candidates=32, force_directions=8, exact=False)
+    start_task, refined = planner._start_task, planner._refined
+
+    def start(rows, criteria, m, seed, seed_design, max_sweeps, workers=1):
+        res = start_task(rows, criteria, m, seed, seed_design, max_sweeps, workers)
+        worse = bool(seed_design) != first_wins  # the others, or start 0 itself
+        return replace(res, value=10 * res.value) if worse else res
+
+    designs = []
+
+    def refine(problem, options, pool, criterion, design):
+        designs.append(design)
+        return refined(problem, options, pool, criterion, design)
+
+    monkeypatch.setattr(planner, "_start_task", start)
+    monkeypatch.setattr(planner, "_refined", refine)
+    seq = planner.plan_experiments(scenario.problem, options)
+    assert len(designs) == 1
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        par = planner.plan_experiments(scenario.problem, options, executor=pool, workers=2)
+    assert dumps_plan(plan_to_dict(par, "planar2r")) == dumps_plan(plan_to_dict(seq, "planar2r"))
+    assert par.diagnostics.start_values == seq.diagnostics.start_values
+    assert par.diagnostics.refined
+    if first_wins:  # the design refined meanwhile is the one kept: no second refinement
+        assert designs[1:] == designs[:1]
+    else:  # start 0's refinement is dropped and the winner refined
+        assert len(designs) == 3 and designs[2] == designs[0] != designs[1]
