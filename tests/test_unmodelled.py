@@ -166,11 +166,11 @@ def test_next_calibration_predicted_within_25_percent(robot_name, seeds):
     sources = tuple(get_source(n) for n in bench.SOURCES)
     ratios, noise_only = [], []
     for seed in range(seeds):
-        r = bench.one_seed(model, ref, sources, seed, 30, 200, SIGMA, workspaces=(True,))
-        assert r["est"][True].significant  # the data show errors the model lacks
-        assert r["est"][True].joint_error_floor is not None  # the fitted joint errors' floor
-        ratios.append(r["ratio"][True])
-        noise_only.append(r["noise_ratio"][True])
+        r = bench.one_seed(model, ref, sources, seed, 30, 200, SIGMA, estimators=("ws",))
+        assert r["est"]["ws"].significant  # the data show errors the model lacks
+        assert r["est"]["ws"].joint_error_floor is not None  # the fitted joint errors' floor
+        ratios.append(r["ratio"]["ws"])
+        noise_only.append(r["noise_ratio"]["ws"])
     ratios = np.array(ratios)
     assert np.all(np.abs(ratios - 1) <= 0.25), ratios.round(2)
     assert abs(np.mean(ratios) - 1) < 0.06 and np.std(ratios) < 0.12, ratios.round(2)

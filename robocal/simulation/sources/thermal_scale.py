@@ -1,8 +1,9 @@
 """Thermal scale: the links expand with their temperature, which drifts while the robot works.
 
-The tool frame the tracker sees at a command is the true one with its position scaled about the
-base origin (world, m) by ``1 + s(q_command)``: the tool point moves by ``s p`` (the rotation and
-the tool's own offset unchanged), an error that grows with the distance from the base. ``s =
+The tool frame the tracker sees at a command is the true one with its origin ``p`` (world, m)
+scaled about the base origin by ``1 + s(q_command)``: it moves by ``s p``, an error that grows with
+the distance from the base (the frame's rotation, and so a tool point's offset from the frame, a
+few cm, unchanged). ``s =
 scale * N(0, 1)`` is drawn afresh for every pose (the temperature at the moment it is measured;
 the repeats of a pose are taken at once and see the same s), from a generator seeded by the
 source's draw and the command's bits, so a truth is the same at every call. Steel links expand
