@@ -110,6 +110,18 @@ def full_gradient(rows: np.ndarray, PR: np.ndarray, workers: int = 1) -> np.ndar
     return map_blocks(block, N, GRADIENT_BLOCK, workers)
 
 
+def gradient_forms(flat: np.ndarray, PR: np.ndarray, r: int, workers: int = 1) -> np.ndarray:
+    """``g_c = -||B_c PR||^2`` of candidates whose rows are stacked in ``flat`` (n r, p), for a
+    p x p ``PR``, by fixed blocks of ``FORM_BLOCK`` (threads with ``workers > 1``, the same
+    numbers as one product)."""
+
+    def block(a, b):
+        W = flat[a * r : b * r] @ PR
+        return -np.sum((W * W).reshape(b - a, -1), axis=1)
+
+    return map_blocks(block, len(flat) // r, FORM_BLOCK, workers)
+
+
 ACTIVE_BLOCK = 1024
 """Candidates per block of the screened bound's information matrix (a block's rows stay in L2;
 its partial sums, added in block order, fix the matrix's rounding)."""
@@ -320,12 +332,17 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
                 R = ev[:, keep] * np.sqrt(ew[keep])
             PR = P @ R
             if full:  # gradient over every candidate: the certificate
-                g = full_gradient(rows, PR, workers)  # d f_lambda / d w_c
+                if PR.shape[1] == p:  # d f_lambda / d w_c
+                    g = gradient_forms(rows.reshape(-1, p), PR, r, workers)
+                else:
+                    g = full_gradient(rows, PR, workers)
                 sel = np.argpartition(g, m - 1)[:m] if m < N else np.arange(N)
                 lb = 2 * f_lam + float(g[sel].sum())
                 ga = g[active]
-            else:  # (one product: with few test poses R has few columns, and the BLAS's
-                # rounding of a candidate's row can then depend on the block it is in)
+            elif PR.shape[1] == p:  # p x p, as the quadratic forms: blocks of FORM_BLOCK
+                ga = gradient_forms(fa, PR, r, workers)
+            else:  # one product: with few test poses R has few columns, and the BLAS's
+                # rounding of a candidate's row can then depend on the block it is in
                 ga = -np.sum(((fa @ PR) ** 2).reshape(len(active), -1), axis=1)
         if full and lb > best_lb:
             best_lb, best_lam = lb, lam.copy()
