@@ -40,13 +40,21 @@ RIDGE_RTOL = 1e-10
 """Ridge of the D-optimal gains used to build and repair designs, relative to trace(M) / p."""
 
 
-def ridge_gains(M: np.ndarray, rows: np.ndarray) -> np.ndarray:
+def mean_row_information(rows: np.ndarray) -> float:
+    """mean_c trace(B_c^T B_c) of the pool (the ridge's floor in :func:`ridge_gains`)."""
+    return float(np.mean(np.einsum("crp,crp->c", rows, rows)))
+
+
+def ridge_gains(M: np.ndarray, rows: np.ndarray, row_information: float | None = None
+                ) -> np.ndarray:
     """log det(M + eps I + B_c^T B_c) - log det(M + eps I) for every candidate, with a tiny ridge
     eps: a candidate that adds a direction M lacks gains about log(information / eps), more than
-    any gain along directions M already has, so rank-deficient designs fill up first."""
+    any gain along directions M already has, so rank-deficient designs fill up first.
+    ``row_information``: :func:`mean_row_information` of ``rows`` if the caller has it."""
     p = M.shape[0]
-    eps = RIDGE_RTOL * max(float(np.trace(M)), float(np.mean(np.einsum("crp,crp->c", rows, rows))),
-                           1e-300) / p
+    if row_information is None:
+        row_information = mean_row_information(rows)
+    eps = RIDGE_RTOL * max(float(np.trace(M)), row_information, 1e-300) / p
     cf = scipy.linalg.cho_factor(M + eps * np.eye(p), lower=True)
     out = np.empty(len(rows))
     for a in range(0, len(rows), CHUNK):
@@ -67,8 +75,9 @@ def greedy_start(rows: np.ndarray, m: int, rng: np.random.Generator, random_firs
     if not design:
         design = [int(c) for c in rng.choice(N, size=min(random_first, m, N), replace=False)]
     M = information(rows, design)
+    row_information = mean_row_information(rows) if len(design) < m else None
     while len(design) < m:
-        vals = -ridge_gains(M, rows)
+        vals = -ridge_gains(M, rows, row_information)
         vals[design] = np.inf
         c = int(np.argmin(vals))
         design.append(c)
@@ -81,6 +90,7 @@ def repair(rows: np.ndarray, design) -> list[int]:
     information matrix (which rank-deficient designs still order) until it is nonsingular."""
     design = [int(c) for c in design]
     d_obj = DOptimality()
+    row_information = None
     for _ in range(3):
         M = information(rows, design)
         if np.isfinite(d_obj.value(M)):
@@ -88,7 +98,9 @@ def repair(rows: np.ndarray, design) -> list[int]:
         for pos in range(len(design)):
             i = design[pos]
             M_minus = M - rows[i].T @ rows[i]
-            vals = -ridge_gains(M_minus, rows)
+            if row_information is None:
+                row_information = mean_row_information(rows)
+            vals = -ridge_gains(M_minus, rows, row_information)
             vals[design[:pos] + design[pos + 1 :]] = np.inf
             c = int(np.argmin(vals))
             design[pos] = c
