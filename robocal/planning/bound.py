@@ -91,12 +91,6 @@ def _cap_to_simplex(w: np.ndarray, m: float) -> np.ndarray:
 GRADIENT_BLOCK = 8192
 """Candidates per block of the full gradient (memory: a block's products, not the pool's)."""
 
-FORM_BLOCK = 256
-"""Candidates per block of the quadratic forms: each candidate's value is computed by itself
-(with A of p x p: the same bits in any block, checked at 1 to 1 024 with OpenBLAS 0.3.30
-SkylakeX; not so for products with a few columns), so small blocks let a second thread share
-the active set's forms from 512 candidates on."""
-
 
 def full_gradient(rows: np.ndarray, PR: np.ndarray, workers: int = 1) -> np.ndarray:
     """``g_c = -||B~_c M^-1 R||^2`` for every candidate, in fixed blocks (threads with
@@ -110,26 +104,16 @@ def full_gradient(rows: np.ndarray, PR: np.ndarray, workers: int = 1) -> np.ndar
     return map_blocks(block, N, GRADIENT_BLOCK, workers)
 
 
-def gradient_forms(flat: np.ndarray, PR: np.ndarray, r: int, workers: int = 1) -> np.ndarray:
-    """``g_c = -||B_c PR||^2`` of candidates whose rows are stacked in ``flat`` (n r, p), for a
-    p x p ``PR``, by fixed blocks of ``FORM_BLOCK`` (threads with ``workers > 1``, the same
-    numbers as one product)."""
-
-    def block(a, b):
-        W = flat[a * r : b * r] @ PR
-        return -np.sum((W * W).reshape(b - a, -1), axis=1)
-
-    return map_blocks(block, len(flat) // r, FORM_BLOCK, workers)
-
-
 ACTIVE_BLOCK = 1024
-"""Candidates per block of the screened bound's information matrix (a block's rows stay in L2;
-its partial sums, added in block order, fix the matrix's rounding)."""
+"""Candidates per block of the screened bound's products (a block's rows stay in L2). The
+blocks fix the rounding: the BLAS's rounding of a candidate's row depends on the size of the
+product it is in for many p (27, 33-36, 41-44, ... measured with OpenBLAS 0.3.30), so the
+blocks are the same for any number of threads and the unscreened path keeps its one product."""
 
 
 def quadratic_forms(flat: np.ndarray, A: np.ndarray, r: int, workers: int = 1) -> np.ndarray:
     """``q_c = trace(B_c A B_c^T)`` of candidates whose rows are stacked in ``flat`` (n r, p),
-    by fixed blocks of ``FORM_BLOCK`` (products formed in place: no pool-sized temporaries;
+    by fixed blocks of ``ACTIVE_BLOCK`` (products formed in place: no pool-sized temporaries;
     threads with ``workers > 1``, the same numbers)."""
 
     def block(a, b):
@@ -138,7 +122,7 @@ def quadratic_forms(flat: np.ndarray, A: np.ndarray, r: int, workers: int = 1) -
         W *= X
         return W.reshape(b - a, -1).sum(axis=1)
 
-    return map_blocks(block, len(flat) // r, FORM_BLOCK, workers)
+    return map_blocks(block, len(flat) // r, ACTIVE_BLOCK, workers)
 
 
 def weighted_information(flat: np.ndarray, wa: np.ndarray, r: int,
@@ -332,17 +316,11 @@ def relaxation_bound(rows: np.ndarray, test_rows: np.ndarray, m: int, iterations
                 R = ev[:, keep] * np.sqrt(ew[keep])
             PR = P @ R
             if full:  # gradient over every candidate: the certificate
-                if PR.shape[1] == p:  # d f_lambda / d w_c
-                    g = gradient_forms(rows.reshape(-1, p), PR, r, workers)
-                else:
-                    g = full_gradient(rows, PR, workers)
+                g = full_gradient(rows, PR, workers)  # d f_lambda / d w_c
                 sel = np.argpartition(g, m - 1)[:m] if m < N else np.arange(N)
                 lb = 2 * f_lam + float(g[sel].sum())
                 ga = g[active]
-            elif PR.shape[1] == p:  # p x p, as the quadratic forms: blocks of FORM_BLOCK
-                ga = gradient_forms(fa, PR, r, workers)
-            else:  # one product: with few test poses R has few columns, and the BLAS's
-                # rounding of a candidate's row can then depend on the block it is in
+            else:  # one product (see ACTIVE_BLOCK)
                 ga = -np.sum(((fa @ PR) ** 2).reshape(len(active), -1), axis=1)
         if full and lb > best_lb:
             best_lb, best_lam = lb, lam.copy()
