@@ -17,7 +17,8 @@ from a noise-free fit over 300 poses, at 1000 poses): the next calibration's own
 weight, once-per-turn): ``harmonic2`` the twice-per-turn part of ``joint_periodic`` four times its
 default (``second`` 2: scale 6e-5 rad, gear tooth and strain-wave errors), ``backlash``
 ``gravity_backlash`` (half backlash 5e-5 rad scale, flank set by the sign of the gravity torque),
-``thermal`` ``thermal_scale`` (link expansion 2e-5 RMS drifting from pose to pose). The other
+``thermal`` ``thermal_scale`` (link expansion 2e-5 RMS drifting from pose to pose); ``--size``
+sets the variant's size (``second``, ``angle``, ``scale``) instead. The other
 sources draw the same numbers in every variant. Three estimators in the same run: ``ws`` (the
 workspace reference with the fitted joint errors, what identify does), ``old`` (the workspace
 reference without them: identify's fallback, the estimator before them) and ``cal`` (no workspace
@@ -45,20 +46,22 @@ from robocal.simulation.truth import draw_truth, reference_model
 
 SOURCES = ("placement", "tool_point", "link_sag", "joint_periodic")
 
-VARIANTS = {  # name: (source, settings) changed or added to SOURCES' defaults
-    "default": (),
-    "harmonic2": (("joint_periodic", {"second": 2.0}),),
-    "backlash": (("gravity_backlash", None),),
-    "thermal": (("thermal_scale", None),),
+VARIANTS = {  # name: (source changed or added to SOURCES' defaults, its size key, the size)
+    "default": None,
+    "harmonic2": ("joint_periodic", "second", 2.0),
+    "backlash": ("gravity_backlash", "angle", 5e-5),
+    "thermal": ("thermal_scale", "scale", 2e-5),
 }
 
 ESTIMATORS = ("ws", "old", "cal")
 
 
-def truth_sources(variant: str):
-    """The error sources of one variant (module docstring)."""
+def truth_sources(variant: str, size: float | None = None):
+    """The error sources of one variant (module docstring; ``size``: its size instead)."""
     settings = {name: None for name in SOURCES}
-    settings.update(dict(VARIANTS[variant]))
+    if VARIANTS[variant] is not None:
+        name, key, default = VARIANTS[variant]
+        settings[name] = {key: default if size is None else size}
     return tuple(get_source(name, table) for name, table in settings.items())
 
 
@@ -131,14 +134,16 @@ def main(argv=None) -> int:
     parser.add_argument("--oracle", action="store_true")
     parser.add_argument("--variant", choices=sorted(VARIANTS), default="default",
                         help="an error outside the fitted family added to the truth")
+    parser.add_argument("--size", type=float, default=None,
+                        help="the variant's size instead of its default (its source's key)")
     args = parser.parse_args(argv)
     robot = robocal.load_robot(args.robot)
     model = build_model(robot, args.model, get_measurement("position"), 0, 1.0)
     reference = reference_model(model)
-    sources = truth_sources(args.variant)
+    sources = truth_sources(args.variant, args.size)
     print(f"{args.robot}, {args.model} model, {args.poses} poses per calibration, "
           f"{args.test_poses} held-out poses, sigma {args.sigma * 1e3:g} mm, truth variant "
-          f"{args.variant}; um = micrometres")
+          f"{args.variant}: {', '.join(s.describe() for s in sources)}; um = micrometres")
     print("seed   u_ws    f_ws +- std   f_old  f_cal  realised | ratio ws  old  cal" +
           ("  oracle  f_oracle" if args.oracle else ""))
     ratios: dict = {}
