@@ -7,8 +7,9 @@ share one copy of the pool (no pickling). The calling thread works too: it and `
 helpers take the next block not yet taken, and the call returns as soon as every block is done,
 without waiting for a helper that never got a core (a map of the bound or of the screened
 exchange is a few ms; handing each block to the pool and waiting for it lost the second core to
-hand-offs, and on a loaded machine to the helper's wait for a core). One shared executor per
-worker count.
+hand-offs, and on a loaded machine to the helper's wait for a core). :func:`aside` runs one
+independent computation on a helper meanwhile (the bound's test-pose values beside its
+quadratic forms). One shared pool of helpers per worker count.
 """
 
 from __future__ import annotations
