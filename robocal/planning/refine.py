@@ -17,7 +17,6 @@ at its moved configuration, and only q is refined.
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
@@ -94,9 +93,9 @@ class _Design:
 
     def rows_and_derivatives(self, x):
         """Rows (m, r, p) at x and their derivatives (m, nv, r, p): central differences in q,
-        exact in the forces. The chain is evaluated once per configuration (the design's and
-        the shifted ones; the unit forces reuse the design's) and the rows in one call, each
-        row as by itself."""
+        exact in the forces. The chain is evaluated in one batch (the design's configurations,
+        the shifted ones, the design's again for the unit forces) and the rows in one call, each
+        row as by itself (the same numbers as alone, tests/test_kinematics.py)."""
         q, w = self.split(x)
         m, n, h = self.m, self.n, FD_STEP
         qp = np.repeat(q, 2 * n, axis=0).reshape(m, 2 * n, n)
@@ -105,17 +104,14 @@ class _Design:
             qp[:, 2 * k + 1, k] -= h
         wp = (np.repeat(w, 2 * n, axis=0) if self.wrench_of is None else
               self.wrench_of(qp.reshape(-1, n), np.repeat(np.arange(m), 2 * n)))
-        kin = self.model.kinematics(np.concatenate([q, qp.reshape(-1, n)]))
-        ws = [w, wp]
-        if self.nf:  # the unit forces at the design's configurations: their kinematics repeated
+        qs, ws = [q, qp.reshape(-1, n)], [w, wp]
+        if self.nf:  # the unit forces at the design's configurations (repeated in the batch)
             unit = np.zeros((m * 4, 6))
             for a in range(3):
                 unit[a::4, a] = self.F
+            qs.append(np.repeat(q, 4, axis=0))
             ws.append(unit)
-            kin = dataclasses.replace(kin, **{
-                f.name: np.concatenate([getattr(kin, f.name),
-                                        np.repeat(getattr(kin, f.name)[:m], 4, axis=0)])
-                for f in dataclasses.fields(kin)})
+        kin = self.model.kinematics(np.concatenate(qs))
         allB = whiten(self.model.rows(kin.q, np.concatenate(ws), kin=kin), self.row_sigma,
                       self.model.column_scale)
         B = self._mask(allB[:m], m)
