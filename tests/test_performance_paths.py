@@ -187,6 +187,24 @@ def test_mean_screen_with_first_bound_gives_the_full_exchange(m, monkeypatch):
     assert_screened_exchange_is_the_full_one(rows, _mean_criteria(G), m)
 
 
+@pytest.mark.parametrize("m", [3, 6])
+def test_mean_screen_rank_deficient_weights_and_near_ties(m, monkeypatch):
+    """A weighted mean whose C has rank 3 < p (one test pose of nonzero weight: the parts'
+    generalized eigenvalues of (C, M) are zero up to rounding) on a pool with exact and near
+    duplicates (1e-12 apart, ties in value): every bound is below every swap's exact value, and
+    the screened exchange is the full one."""
+    monkeypatch.setattr(screening, "MEAN_PREFILTER_POOL", 0)
+    monkeypatch.setattr(screening, "BLOCK", 32)
+    rows = random_rows(120, 3, 6, 40 + m)
+    rows = np.concatenate([rows, rows[:20], rows[:20] * (1 + 1e-12)])
+    lam = np.zeros(6)
+    lam[2] = 1.0
+    crit = TestPoseMean(random_test_rows(6, 3, 6, 41 + m), weights=lam)
+    design = greedy_start(rows, m, np.random.default_rng(0))
+    assert len(screen_swaps(crit, rows, design)) == m  # each position's bounds checked there
+    assert_screened_exchange_is_the_full_one(rows, [crit], m)
+
+
 # -- refinement rows ------------------------------------------------------------------------------
 
 def test_refine_rows_in_one_call_are_the_separate_rows():

@@ -339,6 +339,7 @@ class MeanScreen(Screen):
         self._first = True
         r, p = self.r, self.p
         d, V = scipy.linalg.eigh(self.C, self.M)
+        d = np.maximum(d, 0.0)  # C >= 0: a negative d is rounding; 0 only raises E0 (lowers bounds)
 
         def block(a, b):
             n = b - a
@@ -392,7 +393,8 @@ class MeanScreen(Screen):
         def prefilter(a, b):
             K = (self.rows[a:b].reshape(-1, p) @ Z).reshape(b - a, -1)
             kn = np.sqrt(np.einsum("nk,nk->n", K, K))
-            return (base_minus - (np.sqrt(self.gain[a:b]) + kn * sigma) ** 2 * (1 + 1e-12),)
+            gain = np.sqrt(np.maximum(self.gain[a:b], 0.0))  # >= 0 (rounding: no NaN)
+            return (base_minus - (gain + kn * sigma) ** 2 * (1 + 1e-12),)
 
         if self.N > MEAN_PREFILTER_POOL:
             lb = self._blocks(prefilter)[0]
