@@ -18,7 +18,8 @@ weight, once-per-turn): ``harmonic2`` the twice-per-turn part of ``joint_periodi
 default (``second`` 2: scale 6e-5 rad, gear tooth and strain-wave errors), ``backlash``
 ``gravity_backlash`` (half backlash 5e-5 rad scale, flank set by the sign of the gravity torque),
 ``thermal`` ``thermal_scale`` (link expansion 2e-5 RMS drifting from pose to pose); ``--size``
-sets the variant's size (``second``, ``angle``, ``scale``) instead. The other
+sets the variant's size (``second``, ``angle``, ``scale``) instead; ``--extended`` puts the first
+calibration at the most extended of five times as many random poses (the next one stays random). The other
 sources draw the same numbers in every variant. Three estimators in the same run: ``ws`` (the
 workspace reference with the fitted joint errors, what identify does), ``old`` (the workspace
 reference without them: identify's fallback, the estimator before them) and ``cal`` (no workspace
@@ -89,7 +90,7 @@ def oracle_floor(model, reference, sources, seed: int, sigma: float) -> float:
 
 
 def one_seed(model, reference, sources, seed: int, poses: int, test_poses: int, sigma: float,
-             oracle: bool = False, estimators=ESTIMATORS) -> dict:
+             oracle: bool = False, estimators=ESTIMATORS, extended: bool = False) -> dict:
     """One drawn robot: u and f estimated by identify from a calibration of ``poses`` random
     poses (with each of ``estimators``, module docstring), the next
     calibration (other poses) predicted at ``test_poses`` held-out poses against its realised
@@ -97,6 +98,9 @@ def one_seed(model, reference, sources, seed: int, poses: int, test_poses: int, 
     robot = model.robot
     truth = draw_truth(reference, sources, seed, 0)
     q1 = robot.random_configurations(poses, np.random.default_rng([seed, 1]))
+    if extended:  # the first calibration at the most extended of 5 x poses random ones
+        pool = robot.random_configurations(5 * poses, np.random.default_rng([seed, 1]))
+        q1 = pool[np.argsort(-unmodelled_module.sensitivity(robot, pool))[:poses]]
     table = simulate_measurements(truth, q1, zeros(q1), sigma, np.random.default_rng([seed, 2]))
     est = {w: estimate(model, table, sigma, w) for w in estimators}
     q2 = robot.random_configurations(poses, np.random.default_rng([seed, 3]))
@@ -134,6 +138,9 @@ def main(argv=None) -> int:
     parser.add_argument("--oracle", action="store_true")
     parser.add_argument("--variant", choices=sorted(VARIANTS), default="default",
                         help="an error outside the fitted family added to the truth")
+    parser.add_argument("--extended", action="store_true",
+                        help="the first calibration at the most extended (largest |dp/dq|) "
+                        "of 5 x --poses random poses, not at random ones")
     parser.add_argument("--size", type=float, default=None,
                         help="the variant's size instead of its default (its source's key)")
     args = parser.parse_args(argv)
@@ -147,10 +154,11 @@ def main(argv=None) -> int:
     print("seed   u_ws    f_ws +- std   f_old  f_cal  realised | ratio ws  old  cal" +
           ("  oracle  f_oracle" if args.oracle else ""))
     ratios: dict = {}
+    referred: dict = {}  # per estimator: were the values referred to the workspace
     z, z_u, rel = [], [], []
     for seed in range(args.first_seed, args.first_seed + args.seeds):
         r = one_seed(model, reference, sources, seed, args.poses, args.test_poses, args.sigma,
-                     args.oracle)
+                     args.oracle, extended=args.extended)
         ws, old, cal = (r["est"][w] for w in ESTIMATORS)
         line = (f"{seed:4d} {ws.unmodelled_error * 1e6:6.1f} {ws.accuracy_floor * 1e6:7.1f} +- "
                 f"{ws.accuracy_floor_std * 1e6:5.1f} {old.accuracy_floor * 1e6:6.1f} "
@@ -165,12 +173,15 @@ def main(argv=None) -> int:
         print(line, flush=True)
         for key, value in r["ratio"].items():
             ratios.setdefault(key, []).append(value)
+        for key, e in r["est"].items():
+            referred.setdefault(key, []).append(e.workspace)
     names = {"ws": "joint errors (ws)", "old": "without them (old)", "cal": "calibration poses",
              "oracle": "oracle"}
     for key, values in ratios.items():
         v = np.array(values)
         print(f"{names[key]:>20}: ratio predicted/realised mean {v.mean():.3f}, sd {v.std():.3f}, "
-              f"within 25 %: {np.mean(np.abs(v - 1) <= 0.25):.0%} of {len(v)}")
+              f"within 25 %: {np.mean(np.abs(v - 1) <= 0.25):.0%} of {len(v)}" +
+              (f"; referred to the workspace in {sum(referred[key])}" if key in referred else ""))
     if z:
         print(f"f_ws / oracle f: mean {np.mean(rel):.3f}, sd {np.std(rel):.3f}")
         print(f"(f_ws - oracle f) / f_ws std: mean {np.mean(z):+.2f}, sd {np.std(z):.2f}; "
