@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from problems import load_script
 
 import robocal
 from robocal.errors import ScenarioError
@@ -15,11 +16,42 @@ from robocal.models.gravity import GravityTorques
 from robocal.simulation.source import get_source
 from robocal.simulation.truth import draw_truth, reference_model
 
+SIGMA = 2e-5
+
 
 @pytest.fixture(scope="module")
 def reference():
     robot = robocal.load_robot("fanuc_m710ic_50")
     return reference_model(build_model(robot, "geometric", get_measurement("position"), 0, 1.0))
+
+
+@pytest.mark.parametrize("robot_name, variant", [("fanuc_m710ic_50", "backlash"),
+                                                 ("abb_irb6700_200_260", "harmonic2")])
+def test_next_calibration_predicted_within_25_percent_outside_the_fitted_family(robot_name,
+                                                                                variant):
+    """Issue 14 point 4 on a truth with an error of a form identify does not fit (module
+    docstring of scripts/bench_unmodelled.py), seeds 0-9: the realised error of the next
+    calibration 15 % and more above the default truth's, every prediction within 25 % of it, the
+    mean within 8 %. Bench, 30 seeds (same figures here for seeds 0-9): FANUC backlash mean 1.001
+    sd 0.086, 30 of 30 (seeds 0-9: 0.83-1.12); ABB twice-per-turn 0.990 sd 0.088, 30 of 30
+    (0.79-1.09); without the fitted joint errors 27 and 29 of 30, sd 0.12 and 0.11."""
+    bench = load_script("bench_unmodelled")
+    robot = robocal.load_robot(robot_name)
+    model = build_model(robot, "geometric", get_measurement("position"), 0, 1.0)
+    ref = reference_model(model)
+    sources, default = bench.truth_sources(variant), bench.truth_sources("default")
+    ratios, realised, realised_default = [], [], []
+    for seed in range(10):
+        r = bench.one_seed(model, ref, sources, seed, 30, 200, SIGMA, estimators=("ws",))
+        assert r["est"]["ws"].joint_error_floor is not None
+        ratios.append(r["ratio"]["ws"])
+        realised.append(r["realised"])
+        realised_default.append(bench.one_seed(model, ref, default, seed, 30, 200, SIGMA,
+                                               estimators=())["realised"])
+    ratios = np.array(ratios)
+    assert np.mean(realised) > 1.15 * np.mean(realised_default)  # the variant's error counts
+    assert np.all(np.abs(ratios - 1) <= 0.25), ratios.round(2)
+    assert abs(np.mean(ratios) - 1) < 0.08, ratios.round(2)
 
 
 def test_gravity_backlash_is_half_the_backlash_on_the_weights_flank(reference):
