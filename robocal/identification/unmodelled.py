@@ -52,7 +52,7 @@ Jw)^-1`` and the hat matrix ``H = Jw C Jw^T``:
   1.00 sd 0.058 on the simulated FANUC, 0.97 sd 0.052 on the ABB (sd 0.11 and 0.13 before).
   Errors of other forms (bench ``--variant``: a twice-per-turn error, gear backlash flipping with
   the sign of the gravity torque, link expansion drifting from pose to pose; 30 seeds each, a
-  third to a half of f^2 at realistic sizes) are caught by the rest and by what the terms absorb
+  tenth to a half of f^2 at realistic sizes) are caught by the rest and by what the terms absorb
   of them: f against the truth's own 0.96-1.01, sd 0.05-0.09, next calibration within 25 % in 29
   or 30 of 30 (the route without the terms: 27-30). Where such an error is most of d and is no
   smooth function of the pose (thermal drift, 40-57 % of f^2) the terms gain nothing: sd 0.13 as
