@@ -34,10 +34,14 @@
     (measured 4 to 8, surrogate and criterion): the screened exchange evaluates few candidates,
     so its cost is a pass over the pool per start and per position, not m N evaluations;
   - refine: a joint SLSQP of V = m nv variables (nv = n, plus 3 with a free force) runs its
-    100 iterations (26 of 28 joint runs did): ``100 (1.9e-3 + V (9.5e-5 + 1e-6 r p)
-    + 1.9e-10 V^3)`` (the cube from joint runs at V = 540 and 900: 12 and 35 s); the
-    block-coordinate refinement of larger designs (:mod:`~robocal.planning.refine_blocks`)
-    runs at most ``2 m 15`` iterations of ``2.6e-4 nv`` each;
+    100 iterations (26 of 28 joint runs did): ``100 (3.8e-4 + V (1.9e-5 + 2e-7 r p)
+    + 3.6e-10 V^3)``; the block-coordinate refinement of larger designs
+    (:mod:`~robocal.planning.refine_blocks`) runs at most ``2 m 15`` iterations of
+    ``1.7e-4 nv`` each. Refitted when the chain kinematics became batched (8-15x faster at a
+    refinement's 390 configurations): on UR10 geometric and combined (m = 10-100) and the KR
+    270 on its track (m = 20-100), N = 5 000, 200 test poses, the estimate is 0.96x to 2.0x
+    the measured refinement (before the refit 1.5x to 5.2x); SLSQP's own solver is now most of
+    a joint refinement, hence the larger cube;
   - exact: :func:`robocal.planning.exact.exact_seconds` (exchange starts as the planner runs
     them, :func:`~robocal.planning.exact.small_pool_starts`);
   - the test poses, for the criteria evaluated at each of them (test-pose, test-pose-mean):
@@ -58,7 +62,8 @@
   measured CPU time of every stage of more than 1 s, 1.15x to 1.8x the whole run, and up to
   3.5x for shorter stages (the bound of a pool with loads that converges early); e.g. UR10
   combined, N = 20 000, m = 30, measured pool 0.2, bound 2.8, exchange 3.8, refine 3.5 s,
-  estimated 0.2, 3.2, 5.8, 5.6 s (before these rates: 2, 3.8, 43, 85 s). They are the order
+  estimated 0.2, 3.2, 5.8, 5.6 s (before these rates: 2, 3.8, 43, 85 s); after the batched
+  kinematics and the refine refit, measured refine 2.4 s, estimated 3.3 s. They are the order
   of magnitude, not a promise; they decide only what is absurd.
 
   The test poses' rates were fitted on the 2R paper arm (N = 3 072, m = 5, p = 2) and the KR
@@ -134,8 +139,8 @@ _BOUND_PER_CONFIGURATION_ENTRY = 6.5e-9  # per iteration and c r p (the active s
 _EXCHANGE_PER_CANDIDATE_ENTRY = 1.3e-6  # per start and N r p
 _EXCHANGE_PER_POSITION_CANDIDATE = 3e-8  # per position visited and candidate
 _EXCHANGE_PER_POSITION_CUBE = 6e-8  # per position visited and p^3
-_REFINE_PER_ITERATION = (1.9e-3, 9.5e-5, 1e-6, 1.9e-10)  # joint: 1, V, V r p, V^3
-_REFINE_BLOCK_PER_ITERATION_VARIABLE = 2.6e-4
+_REFINE_PER_ITERATION = (3.8e-4, 1.9e-5, 2e-7, 3.6e-10)  # joint: 1, V, V r p, V^3
+_REFINE_BLOCK_PER_ITERATION_VARIABLE = 1.7e-4
 # the test poses' share (s: test poses), fitted on s = 200 .. 20 000 (module docstring)
 _BOUND_PER_TEST_POSE = 9e-8  # per iteration and test pose, besides s p^2
 _EXCHANGE_PER_TEST_POSE = (1.2e-5, 6e-6)  # per start and test pose: 1, p
