@@ -159,7 +159,15 @@ def main(argv: list | None = None, command=None) -> int:
 
         from .errors import RobocalError
 
-        if isinstance(exc, RobocalError):  # a command that let one through
+        if _state["signalled"] and not isinstance(exc, RobocalError):
+            # the signal's KeyboardInterrupt, turned into another error by the code it hit
+            # (e.g. a compiled module being imported reports "ImportError: initialization
+            # failed"): the command was interrupted, it did not fail
+            if debug:
+                traceback.print_exc()
+            print("robocal: interrupted", file=sys.stderr)
+            status = EXIT_INTERRUPTED
+        elif isinstance(exc, RobocalError):  # a command that let one through
             print(f"robocal: error: {exc}", file=sys.stderr)
             status = EXIT_BAD_INPUT
         elif isinstance(exc, OSError) and exc.errno in _ENVIRONMENT_ERRNOS:
@@ -201,4 +209,21 @@ def run() -> None:
             sys.stdout.flush()
     except (OSError, ValueError):
         _silence_stdout()
+    _forget_unhandled_interrupt()
     sys.exit(status)
+
+
+def _forget_unhandled_interrupt() -> None:
+    """Clear CPython's record of an unhandled KeyboardInterrupt.
+
+    When SIGINT lands while a compiled module runs Python code through ``PyRun_String`` (as
+    some do while they are imported), CPython notes an unhandled KeyboardInterrupt even though
+    :func:`main` caught it, and at exit kills its own process with SIGINT: the exit status is
+    then -2, not 130. Running an empty statement through the same C function clears the note.
+    """
+    try:
+        import ctypes
+
+        ctypes.pythonapi.PyRun_SimpleString(b"")
+    except Exception:  # not CPython, or no ctypes: nothing to clear
+        pass

@@ -474,6 +474,45 @@ def test_ctrl_c_during_the_imports(delay):
         assert err.strip().splitlines()[-1] == "robocal: interrupted"
 
 
+def test_an_error_caused_by_the_interrupt_is_an_interruption(capsys):
+    """A KeyboardInterrupt that the code it hit turned into another error (a compiled module's
+    import says "ImportError: initialization failed") exits 130 with the one line; the same
+    error without a signal is an internal error."""
+    from robocal import _launch
+
+    def interrupted_import(argv):
+        _launch._state["signalled"] += 1  # what the signal handler records
+        raise ImportError("initialization failed")
+
+    def failed_import(argv):
+        raise ImportError("initialization failed")
+
+    with launcher_restored():
+        assert _launch.main([], command=interrupted_import) == 130
+    assert capsys.readouterr().err.strip() == "robocal: interrupted"
+    with launcher_restored():
+        assert _launch.main([], command=failed_import) == 1
+    assert "internal error: ImportError" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("forget", [True, False])
+def test_a_caught_interrupt_in_compiled_code_does_not_kill_the_process_at_exit(tmp_path, forget):
+    """CPython notes a KeyboardInterrupt raised in code run by PyRun_String as unhandled even
+    when it is caught, and a ``python -m`` program then kills itself with SIGINT at exit
+    (status -2): the launcher clears the note, so the status is the one it returns."""
+    (tmp_path / "interrupted_program.py").write_text(textwrap.dedent(f"""
+        import ctypes, sys
+        from robocal import _launch
+        ctypes.pythonapi.PyRun_SimpleString(b"raise KeyboardInterrupt")  # noted, and caught
+        if {forget}:
+            _launch._forget_unhandled_interrupt()
+        sys.exit(130)
+    """))
+    proc = subprocess.run([sys.executable, "-m", "interrupted_program"], cwd=tmp_path,
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == (130 if forget else -signal.SIGINT), proc.stderr
+
+
 # -- command line cases in this area ------------------------------------------------------------
 def _scenario(tmp_path, name: str, source: str, frame: str = "tool") -> Path:
     text = Path(ROOT / "scripts/examples/paper_2r_one.toml").read_text()
