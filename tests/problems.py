@@ -67,6 +67,34 @@ def paper_pool(configurations: int, force_directions: int, seed: int, nodes: int
     return rows / c, np.array(G) / g
 
 
+PLANAR_REFLECTORS = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]
+"""Three reflectors on the planar arm's tool: enough rows per pose for small exact searches."""
+
+
+def planar_reflector_problem(seed: int = 1):
+    """The planar arm with three reflectors, its geometric position model and 4 random test
+    poses: (robot, model, problem)."""
+    import robocal
+    from robocal.measurements import get_measurement
+    from robocal.models import build_model
+
+    robot = robocal.load_robot("planar2r", None, PLANAR_REFLECTORS)
+    model = build_model(robot, "geometric", get_measurement("position"), 0, 1.0)
+    rng = np.random.default_rng(seed)
+    tq = robot.lower + (robot.upper - robot.lower) * rng.random((4, robot.dof))
+    return robot, model, robocal.Problem(model, 1e-4, tq, np.zeros((4, 6)))
+
+
+def planar_pool_rows(setup, N: int, seed: int):
+    """N random configurations of :func:`planar_reflector_problem`'s arm and their rows."""
+    robot, model, problem = setup
+    rng = np.random.default_rng(seed)
+    cand = robot.lower + (robot.upper - robot.lower) * rng.random((N, robot.dof))
+    pool = build_pool(model, 0, 1, 1.0, problem.row_sigma, np.random.default_rng(0),
+                      candidates=cand)
+    return cand, pool.rows
+
+
 def random_rows(N: int, r: int, p: int, seed: int) -> np.ndarray:
     """N synthetic candidates of r rows and p columns with unequal column scales."""
     rng = np.random.default_rng(seed)

@@ -9,36 +9,21 @@ import math
 
 import numpy as np
 import pytest
-from problems import load_script
+from problems import load_script, planar_pool_rows, planar_reflector_problem
 
 import robocal
 from robocal.criteria import CRITERIA, get_criterion
-from robocal.measurements import get_measurement
-from robocal.models import build_model
 from robocal.plan_file import plan_to_dict
 from robocal.planning import exact
-from robocal.planning.candidates import build_pool
-
-TOOL_POINTS = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]
 
 
 @pytest.fixture(scope="module")
 def setup():
-    robot = robocal.load_robot("planar2r", None, TOOL_POINTS)
-    model = build_model(robot, "geometric", get_measurement("position"), 0, 1.0)
-    rng = np.random.default_rng(1)
-    tq = robot.lower + (robot.upper - robot.lower) * rng.random((4, robot.dof))
-    problem = robocal.Problem(model, 1e-4, tq, np.zeros((4, 6)))
-    return robot, model, problem
+    return planar_reflector_problem(1)
 
 
 def pool_rows(setup, N, seed):
-    robot, model, problem = setup
-    rng = np.random.default_rng(seed)
-    cand = robot.lower + (robot.upper - robot.lower) * rng.random((N, robot.dof))
-    pool = build_pool(model, 0, 1, 1.0, problem.row_sigma, np.random.default_rng(0),
-                      candidates=cand)
-    return cand, pool.rows
+    return planar_pool_rows(setup, N, seed)
 
 
 def criteria(problem):

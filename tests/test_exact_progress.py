@@ -7,35 +7,21 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-import numpy as np
 import pytest
-from problems import paper_scenario
+from problems import paper_scenario, planar_pool_rows, planar_reflector_problem
 
-import robocal
 from robocal import progress as progress_module
 from robocal.criteria import get_criterion
-from robocal.measurements import get_measurement
-from robocal.models import build_model
 from robocal.planning import exact
-from robocal.planning.candidates import build_pool
 from robocal.planning.planner import plan_experiments
 from robocal.progress import Reporter, reporting
-
-TOOL_POINTS = [[0.0, 0.0, 0.0], [0.1, 0.0, 0.0], [0.0, 0.1, 0.0]]
 
 
 @pytest.fixture(scope="module")
 def rows():
     """Rows of a pool of 18 random configurations of the planar arm with three reflectors."""
-    robot = robocal.load_robot("planar2r", None, TOOL_POINTS)
-    model = build_model(robot, "geometric", get_measurement("position"), 0, 1.0)
-    rng = np.random.default_rng(5)
-    cand = robot.lower + (robot.upper - robot.lower) * rng.random((18, robot.dof))
-    tq = robot.lower + (robot.upper - robot.lower) * rng.random((4, robot.dof))
-    problem = robocal.Problem(model, 1e-4, tq, np.zeros((4, 6)))
-    pool = build_pool(model, 0, 1, 1.0, problem.row_sigma, np.random.default_rng(0),
-                      candidates=cand)
-    return pool.rows, problem.scaled_test_rows()
+    setup = planar_reflector_problem(5)
+    return planar_pool_rows(setup, 18, 5)[1], setup[2].scaled_test_rows()
 
 
 def recorded(search, monkeypatch):
