@@ -80,11 +80,11 @@ def write_identification(ident, folder, robot_source: str, measurements_file: st
 
 
 def cmd_identify(args) -> int:
-    from ..scenario import load_scenario
+    from ..cli import _load_scenario  # the test paths' IK nodes counted on a terminal
     from .measurements_file import read_measurements
     from .report import format_report
 
-    scenario = load_scenario(args.scenario)
+    scenario = _load_scenario(args.scenario)
     out = Path(args.output)
     parent = out.resolve().parent
     if not parent.is_dir():

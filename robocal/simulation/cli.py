@@ -75,9 +75,9 @@ def cmd_simulate(args) -> int:
         if not parent.is_dir():
             raise RobocalError(f"cannot write {folder}: folder {parent} does not exist")
     if args.scenario:
-        from ..scenario import load_scenario
+        from ..cli import _load_scenario  # the test paths' IK nodes counted on a terminal
 
-        scenario = load_scenario(args.scenario)
+        scenario = _load_scenario(args.scenario, args.quiet)
         plan = read_plan(args.plan, robot=scenario.robot)
         problem = scenario.problem
         settings = scenario.simulation or SimulationSettings()
