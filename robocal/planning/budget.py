@@ -86,7 +86,9 @@
 
   100 000 nodes on the 2R arm (``robocal plan``, two quantile passes): estimated 1.16 GB and
   7.6 min, measured 918 MB and 345 s of CPU time including the 45 s load (before the quantiles
-  were computed in blocks: more than 20 GB, killed).
+  were computed in blocks: more than 20 GB, killed). The load's IK has since become 2-4x faster
+  (2R arm: 0.18 ms a node, 4.3 s at 20 000 nodes), and the refinement column was measured
+  before the batched chain kinematics (the refinement's rates above are refitted).
 
 :func:`check_budget` refuses (:class:`~robocal.errors.InvalidInput`), naming the scenario key to
 lower (the path's nodes or spacing when the test poses take most of the memory or of the
