@@ -17,11 +17,15 @@ source write into one :class:`TruthDraft` (a mutable workspace, like
   (link weights, cable forces);
 * append to ``draft.frame_errors`` a function ``e(q_command, oMt) -> oMt`` of the command and the
   true tool frame (:class:`pinocchio.SE3`, world): the frame the tracker sees instead (errors of
-  the tool's place that no joint position expresses, such as a thermal scale of the links).
+  the tool's place that no joint position expresses, such as a thermal scale of the links);
+* add to ``draft.station_errors``, (k - 1, 6), the frame errors ``xi_s = [t; r]`` (m, rad) of
+  tracker stations 2..k (:mod:`robocal.models.stations`; empty with one station).
 
 Each source is a frozen dataclass whose fields are its sizes (SI; the defaults are what a
 calibration engineer would assume for a serviced industrial arm), with a class-level ``name`` (its
-key in ``[simulation]`` and on the command line), ``description`` and ``enabled_by_default``.
+key in ``[simulation]`` and on the command line), ``description``, ``enabled_by_default`` and
+``min_stations`` (a source that needs several tracker stations, 2, is left out of a problem with
+fewer by :func:`robocal.simulate`).
 :func:`register_source` adds a class to :data:`SOURCES`; every module of
 :mod:`robocal.simulation.sources` is imported when the registry is first used, so a new source is
 one new file there::
@@ -79,6 +83,8 @@ class TruthDraft:
         joint_errors: joint position error functions (see the module docstring).
         joint_torques: extra joint torque functions (see the module docstring).
         frame_errors: tool frame error functions (see the module docstring).
+        station_errors: (k - 1, 6) frame errors ``[t; r]`` of tracker stations 2..k, m and rad,
+            writable (zeros; (0, 6) with one station).
         notes: what each source drew, for reports (JSON-friendly values).
     """
 
@@ -88,6 +94,7 @@ class TruthDraft:
     joint_torques: list[JointTorque] = field(default_factory=list)
     frame_errors: list[FrameError] = field(default_factory=list)
     notes: dict = field(default_factory=dict)
+    station_errors: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
 
     @property
     def robot(self):
@@ -107,6 +114,7 @@ class ErrorSource(ABC):
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     enabled_by_default: ClassVar[bool] = True
+    min_stations: ClassVar[int] = 1
 
     @abstractmethod
     def draw(self, draft: TruthDraft, rng: np.random.Generator) -> None:

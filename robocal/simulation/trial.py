@@ -16,6 +16,12 @@
    the best rigid fit of the nominal model's predictions (nominal compliances under the
    calibration wrench) to the measured targets of the experiments: a base registration with the
    tracker, nothing identified. (Distance measurements give no points: the tracker is the world.)
+
+With several tracker stations (``stations_xyz``, :mod:`.stations`) the truth carries the frames
+of stations 2..k, every target is measured from the stations that see it (``visible``), the
+identification fits every station's frame, and the errors are taken in the first station's frame
+(the true one: world axes at its place; the identified one: ``ident.frames`` of station "1"),
+the registration of step 5 on the first station's points.
 """
 
 from __future__ import annotations
@@ -42,6 +48,8 @@ class TrialSetup:
         q, wrench_world: the experiments, (m, n) rad or m, (m, 6) N and N·m.
         test_q, test_wrench_world: the test poses, (s, n), (s, 6).
         sigma (m), sigma_rot (rad or None), repeats, seed: the measurement and the draws.
+        stations_xyz: (k, 3) tracker station places, m, k >= 2, or None (one station, the world).
+        visible: (m, k, t) bool, which station sees which target at each experiment.
     """
 
     model: object
@@ -55,6 +63,13 @@ class TrialSetup:
     sigma_rot: float | None
     repeats: int
     seed: int
+    stations_xyz: np.ndarray | None = None
+    visible: np.ndarray | None = None
+
+    @property
+    def stations(self) -> int:
+        """Tracker stations the truth is measured from."""
+        return 1 if self.stations_xyz is None else len(self.stations_xyz)
 
 
 @dataclass(frozen=True)
@@ -93,6 +108,14 @@ def registration(setup: TrialSetup, table) -> pin.SE3:
     nominal = setup.reference.apply(full_values=nominal_full_values(setup.reference))
     reading = nominal.measure(setup.q, setup.wrench_world)
     points = reading[..., :3, 3] if kind == "pose" else reading          # (m, k, 3)
+    if setup.stations_xyz is not None:  # the first station's points
+        first = np.array([s == "1" for s in table.station])
+        e = np.array([int(x) - 1 for x in table.experiment])[first]
+        t = np.asarray(table.target)[first]
+        try:
+            return fit_rigid_transform(points[e, t], np.asarray(table.position_tracker)[first])
+        except InvalidInput:
+            return pin.SE3(np.eye(3), -np.asarray(setup.stations_xyz[0], dtype=float))
     points = np.repeat(points, setup.repeats, axis=0).reshape(-1, 3)     # table order
     try:
         return fit_rigid_transform(points, np.asarray(table.position_tracker))
@@ -104,17 +127,30 @@ def run_trial(setup: TrialSetup, trial: int) -> TrialResult:
     """One trial (see the module docstring)."""
     from ..identification import identify, simulate_measurements
 
-    truth = draw_truth(setup.reference, setup.sources, setup.seed, trial)
+    truth = draw_truth(setup.reference, setup.sources, setup.seed, trial, setup.stations)
     rng = np.random.default_rng([int(setup.seed), int(trial), NOISE_STREAM])
-    table = simulate_measurements(truth, setup.q, setup.wrench_world, setup.sigma, rng,
-                                  sigma_rot=setup.sigma_rot, repeats=setup.repeats)
+    first = 0
+    if setup.stations_xyz is None:
+        table = simulate_measurements(truth, setup.q, setup.wrench_world, setup.sigma, rng,
+                                      sigma_rot=setup.sigma_rot, repeats=setup.repeats)
+    else:
+        from .stations import station_measurements
+
+        frames_true = truth.station_frames(setup.stations_xyz)
+        table = station_measurements(truth, setup.q, setup.wrench_world, frames_true,
+                                     setup.visible, setup.sigma, rng, setup.sigma_rot,
+                                     setup.repeats)
     ident = identify(setup.model, table, setup.sigma, setup.sigma_rot, cross_validate=False)
     true_p = truth.working_point(setup.test_q, setup.test_wrench_world)
+    if setup.stations_xyz is not None:  # in the first station's frame (world axes at c_1)
+        true_p = true_p - frames_true[0].translation
+        first = list(ident.stations).index("1")
     applied = ident.applied
     deflects = setup.model.uses_wrench and applied.robot.nominal_compliance is not None
     predicted_world = working_points(applied.robot, setup.test_q, setup.test_wrench_world,
                                      applied.deflection if deflects else None)
-    frame = ident.frames[0] if setup.model.measurement.name != "distance" else pin.SE3.Identity()
+    frame = (ident.frames[first] if setup.model.measurement.name != "distance"
+             else pin.SE3.Identity())
     predicted = (predicted_world - frame.translation) @ frame.rotation  # world -> tracker
     T = registration(setup, table)
     nominal_p = working_points(setup.model.robot, setup.test_q, setup.test_wrench_world)

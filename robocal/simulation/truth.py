@@ -13,13 +13,15 @@
 The joints of the true robot sit at ``q = q_command + sum e(q_command) + dq`` with the deflection
 ``dq = K (J_load(q)^T W + sum tau(robot, q))`` solved by fixed-point iteration (K the true
 compliances, W the wrench at the working point, N and N·m, world axes). World = the robot's
-nominal base frame; the tracker's frame is the world (simulations place no unknown tracker).
+nominal base frame; the tracker's frame is the world (simulations place no unknown tracker). With
+several stations (:meth:`TrueRobot.station_frames`) the first stands at its ``[[tracker]]`` place
+``c_1`` with world axes, station s at ``(I, c_s) exp6(xi_s)`` (``station_errors``).
 """
 
 from __future__ import annotations
 
 import zlib
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -40,6 +42,7 @@ class TrueRobot:
         joint_errors, joint_torques: the drawn joint position errors and extra torques.
         notes: what each source drew (JSON-friendly).
         frame_errors: the drawn tool frame errors (applied in order after the kinematics).
+        station_errors: (k - 1, 6) frame errors ``[t; r]`` of tracker stations 2..k, m and rad.
     """
 
     applied: AppliedModel
@@ -47,6 +50,19 @@ class TrueRobot:
     joint_torques: tuple = ()
     notes: dict | None = None
     frame_errors: tuple = ()
+    station_errors: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))
+
+    def station_frames(self, stations_xyz) -> tuple[pin.SE3, ...]:
+        """``transform_tracker_to_world`` of each station, from their ``[[tracker]]`` places
+        (k, 3), m: the first's axes the world's, station s's moved by ``exp6(xi_s)``."""
+        xyz = np.asarray(stations_xyz, dtype=float)
+        if len(xyz) != len(self.station_errors) + 1:
+            raise InvalidInput(f"the truth was drawn for {len(self.station_errors) + 1} tracker "
+                               f"stations, got {len(xyz)} station places")
+        frames = [pin.SE3(np.eye(3), xyz[0])]
+        for c, xi in zip(xyz[1:], self.station_errors):
+            frames.append(pin.SE3(np.eye(3), c) * pin.exp6(pin.Motion(xi)))
+        return tuple(frames)
 
     @property
     def robot(self):
@@ -131,20 +147,27 @@ def source_rng(seed: int, trial: int, source: ErrorSource) -> np.random.Generato
     return np.random.default_rng([int(seed), int(trial), zlib.crc32(source.name.encode())])
 
 
-def draw_truth(reference: IdentificationModel, sources, seed: int, trial: int = 0) -> TrueRobot:
+def draw_truth(reference: IdentificationModel, sources, seed: int, trial: int = 0,
+               stations: int = 1) -> TrueRobot:
     """One true robot: every source of ``sources`` drawn (seeded by ``seed`` and ``trial``).
 
     Args:
         reference: the complete model (:func:`reference_model`).
         sources: :class:`~robocal.simulation.source.ErrorSource` objects.
         seed, trial: integers >= 0 the draws derive from.
+        stations: tracker stations (>= 1): the frames of stations 2..k are drawn too.
     """
-    draft = TruthDraft(reference, nominal_full_values(reference))
+    if isinstance(stations, bool) or not isinstance(stations, int) or stations < 1:
+        raise InvalidInput(f"stations must be a whole number >= 1, got {stations!r}")
+    draft = TruthDraft(reference, nominal_full_values(reference),
+                       station_errors=np.zeros((stations - 1, 6)))
     for source in sources:
         source.draw(draft, source_rng(seed, trial, source))
     applied = reference.apply(full_values=draft.full_values)
+    xi = np.array(draft.station_errors, dtype=float)
+    xi.setflags(write=False)
     return TrueRobot(applied, tuple(draft.joint_errors), tuple(draft.joint_torques),
-                     dict(draft.notes), tuple(draft.frame_errors))
+                     dict(draft.notes), tuple(draft.frame_errors), xi)
 
 
 __all__ = ["TrueRobot", "draw_truth", "nominal_full_values", "reference_model", "source_rng"]

@@ -19,6 +19,13 @@ The Monte-Carlo uncertainty of an empirical RMS over N trials is about
 by ``(seed, trial)``: the result does not depend on the executor, the number of workers or a
 Dask cluster (:mod:`.dispatch`). The work is estimated before it starts (:mod:`.budget`).
 
+Several tracker stations (a :class:`~robocal.models.stations.StationModel` problem, k >= 2
+``[[tracker]]``): every trial draws the frames of stations 2..k (the ``station_frame`` source,
+on by default; a source with ``min_stations`` above the problem's stations is left out), measures
+each target from the stations that see it (the problem's ``line_of_sight``, as the plan), fits
+every station's frame, and the prediction is the multi-station one (``robocal evaluate``'s: the
+station frame parameters, the visible rows only). One station: unchanged.
+
 The true robots carry what the error sources draw: with ``link_sag`` or ``joint_periodic``
 (errors no identification model has) the empirical error shows what the model cannot express,
 and a plan's ``unmodelled_error`` / ``accuracy_floor`` say how much of it the prediction
@@ -132,8 +139,12 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
                         else getattr(problem, "quantile", DEFAULT_QUANTILE))
     seed = int(seed if seed is not None else (settings.seed or 0))
     from ..models.stations import robot_model
+    from .stations import problem_stations, station_visibility
 
-    model = robot_model(problem.model)  # the simulated measurements come from one station
+    model = robot_model(problem.model)  # the robot's model; the stations' frames: below
+    stations_xyz = problem_stations(problem)
+    stations = 1 if stations_xyz is None else len(stations_xyz)
+    sources = tuple(s for s in settings.sources if s.min_stations <= stations)
     q = np.atleast_2d(np.asarray(q, dtype=float))
     w = np.zeros((len(q), 6)) if wrench_world is None else np.atleast_2d(
         np.asarray(wrench_world, dtype=float))
@@ -141,10 +152,20 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
         w = np.zeros_like(w)
     u = float(getattr(problem, "unmodelled_error", 0.0) or 0.0)
     f = float(getattr(problem, "accuracy_floor", 0.0) or 0.0)
-    cov, noise_rms, unmodelled_rms = _prediction(model, q, w, problem, u, f, settings.repeats)
-    setup = TrialSetup(model, reference_model(model), settings.sources, q, w, problem.test_q,
+    visible = None
+    if stations_xyz is None:
+        cov, noise_rms, unmodelled_rms = _prediction(model, q, w, problem, u, f,
+                                                     settings.repeats)
+    else:
+        visible = station_visibility(problem, q)
+        if not visible[:, 0].any():
+            raise InvalidInput("tracker station 1 sees no target at these experiments: the "
+                               "errors are taken in its frame")
+        cov, noise_rms, unmodelled_rms = _prediction(problem.model, q, w, problem, u, f,
+                                                     settings.repeats, problem.line_of_sight)
+    setup = TrialSetup(model, reference_model(model), sources, q, w, problem.test_q,
                        problem.test_wrench_world, problem.sigma, problem.sigma_rot,
-                       settings.repeats, seed)
+                       settings.repeats, seed, stations_xyz, visible)
     n = settings.trials
     budget = simulation_budget(model, q, n, settings.repeats, len(problem.test_q))
     size = chunk_size(budget, executor_workers(executor))
@@ -162,7 +183,7 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
     warnings = tuple(e.message for e in unmodelled_effects(problem))
     out = SimulationResult(
         level, n, seed, settings.repeats,
-        tuple((s.name, s.settings()) for s in settings.sources), model.kind,
+        tuple((s.name, s.settings()) for s in sources), model.kind,
         np.sqrt(np.trace(cov, axis1=1, axis2=2)), np.atleast_1d(error_norm_quantile(cov, level)),
         emp_rms, np.quantile(after, level, axis=0), stderr,
         np.sqrt(np.mean(before**2, axis=0)), np.quantile(before, level, axis=0),
@@ -177,26 +198,28 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
     return out
 
 
-def _prediction(model, q, w, problem, u: float, f: float, repeats: int):
+def _prediction(model, q, w, problem, u: float, f: float, repeats: int, line_of_sight=None):
     """The predicted covariance (s, 3, 3) m^2 and its noise and unmodelled RMS parts (s,) m.
 
     ``repeats`` measurements of a target average the tracker's noise, not what the model cannot
     express (the same at every repeat of a pose): the plan is evaluated with
     ``sigma / sqrt(repeats)`` and the same ``unmodelled_error`` and ``accuracy_floor``. Without
     either (u = f = 0) this is the classic covariance divided by ``repeats``, computed as
-    before (the same bytes).
+    before (the same bytes). ``line_of_sight`` (several stations): the rows no station sees are
+    not measured (:func:`robocal.evaluate`).
     """
     from ..evaluation import evaluate
 
     if not (u or f):
         ev = evaluate(model, q, w, problem.test_q, problem.test_wrench_world, problem.sigma,
-                      problem.sigma_rot)
+                      problem.sigma_rot, line_of_sight=line_of_sight)
         cov = np.asarray(ev.covariance) / repeats
         return cov, np.sqrt(np.trace(cov, axis1=1, axis2=2)), np.zeros(len(cov))
     scale = 1.0 / math.sqrt(repeats)
     sigma_rot = None if problem.sigma_rot is None else problem.sigma_rot * scale
     ev = evaluate(model, q, w, problem.test_q, problem.test_wrench_world, problem.sigma * scale,
-                  sigma_rot, unmodelled_error=u, accuracy_floor=f)
+                  sigma_rot, line_of_sight=line_of_sight, unmodelled_error=u,
+                  accuracy_floor=f)
     return (np.array(ev.covariance), np.array(ev.noise_rms_error),
             np.array(ev.unmodelled_rms_error))
 
