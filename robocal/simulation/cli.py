@@ -130,9 +130,9 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
                    help="take the problem and the [simulation] table from the scenario")
     p.add_argument("--sources", metavar="A,B", default=None,
                    help="error sources, comma-separated (default: placement, tool_point, "
-                        "compliance, and station_frame with several [[tracker]]; link_sag, joint_periodic, gravity_backlash and thermal_scale "
-                        "draw errors no model has; "
-                        "robocal.simulation.sources)")
+                        "compliance, and station_frame with several [[tracker]]; link_sag, "
+                        "joint_periodic, gravity_backlash and thermal_scale draw errors no "
+                        "model has; robocal.simulation.sources)")
     p.add_argument("--repeats", type=positive_int, default=None, metavar="N",
                    help="measurements of every target per experiment (default 1)")
     p.add_argument("--seed", type=int, default=None, help="seed of every draw (default: the "
