@@ -155,3 +155,14 @@ def test_one_station_gives_the_numbers_it_gave_before():
                                rtol=1e-9)
     np.testing.assert_allclose(result.predicted_rms_error, [
         1.0199496627204359e-04, 9.7863777195472551e-05, 9.0537372331233665e-05], rtol=1e-12)
+
+
+def test_a_multi_station_plan_file_alone_asks_for_the_scenario(two_station, tmp_path):
+    from robocal.errors import ScenarioError
+    from robocal.simulation import problem_from_plan
+
+    _, plan = two_station
+    robocal.write_plan(plan, tmp_path / "two.plan.json")
+    with pytest.raises(ScenarioError, match="measured from 2 tracker stations: give the "
+                                            r"scenario.*--scenario"):
+        problem_from_plan(tmp_path / "two.plan.json")

@@ -4,7 +4,9 @@ A plan file holds what a virtual calibration needs: the robot (source, tool fram
 the model and measurement (pivot), noise, the seed and force of the identifiability pool, the
 experiments and the test poses with their wrenches, ``unmodelled_error`` and ``accuracy_floor``
 (0 in files written before those keys). :func:`problem_from_plan` rebuilds the
-:class:`~robocal.Problem` from them; with the scenario instead, use ``scenario.problem``.
+:class:`~robocal.Problem` from them; with the scenario instead, use ``scenario.problem``. A plan
+measured from several tracker stations needs the scenario: its ``[[tracker]]`` and cell give the
+line of sight the prediction and the simulated measurements use (:mod:`.stations`).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ def problem_from_plan(plan):
 
     Raises:
         ScenarioError: the file lacks the model, noise or test poses (a hand-written plan: give
-            the scenario instead).
+            the scenario instead), or it is measured from several tracker stations.
     """
     from ..measurements import get_measurement
     from ..models import build_model
@@ -30,6 +32,11 @@ def problem_from_plan(plan):
     if missing:
         raise ScenarioError(f"{plan.where} lacks {', '.join(missing)}: give the scenario it was "
                             "planned for (--scenario)")
+    stations = len((plan.tracker or {}).get("stations") or ())
+    if stations >= 2 and (plan.measurement or "position") in ("position", "pose"):
+        raise ScenarioError(f"{plan.where} is measured from {stations} tracker stations: give "
+                            "the scenario it was planned for (--scenario), whose [[tracker]] "
+                            "and cell give each experiment's line of sight")
     robot = plan.load_robot()
     name = plan.measurement or "position"
     measurement = get_measurement(name, **({"pivot_world": plan.pivot_world}

@@ -7,7 +7,8 @@ Keys (SI units; every one optional)::
     seed = 0                         # default: [calibration] seed
     repeats = 1                      # measurements of every target per experiment
     sources = ["compliance", "placement", "tool_point"]   # default: every source enabled by
-                                     # default (robocal.simulation.sources), in name order
+                                     # default (robocal.simulation.sources), in name order;
+                                     # station_frame only counts with several [[tracker]]
     [simulation.placement]           # one table per source: its sizes (robocal.simulation.sources)
     length = 5e-4                    # m, standard deviation of each placement translation
     angle = 5e-4                     # rad, standard deviation of each placement rotation
@@ -15,6 +16,8 @@ Keys (SI units; every one optional)::
     length = 5e-4                    # m, tool-point offsets
     [simulation.compliance]
     relative = 0.2                   # relative standard deviation of each joint compliance
+    [simulation.station_frame]       # several [[tracker]]: the frames of stations 2..k
+    length = 5e-4                    # m, angle = 1e-4 rad, per component
 
 A table for a source not in ``sources`` is refused (it would be silently ignored).
 """
