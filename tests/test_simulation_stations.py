@@ -2,7 +2,8 @@
 
 Checks: with two stations the simulated identification's RMS error at the test poses agrees with
 the multi-station prediction (the plan's own, station frames and visible rows included) within
-the Monte-Carlo tolerance, and that prediction is not the one-station one; every trial measures
+the Monte-Carlo tolerance, and that prediction is not the one-station one (position; pose
+measurements with repeats agree too); every trial measures
 exactly the (station, target) pairs the plan's visibility says, each in its station's drawn frame;
 the drawn station frame errors are reproducible from the seed, have the documented sizes and do
 not change what the other sources draw; a one-station problem gives the numbers it gave before
@@ -71,6 +72,21 @@ def test_two_station_simulation_agrees_with_the_multi_station_prediction(two_sta
                    problem.test_wrench_world, problem.sigma)
     assert abs(np.sqrt(np.mean(one.rms_error**2) / np.mean(result.predicted_rms_error**2))
                - 1) > tol
+
+
+def test_two_station_pose_measurements_with_repeats_agree_too(tmp_path):
+    raw = _two_station_raw(measurement="pose", sigma_rot=5e-5)
+    raw["test_path"]["wrench"] = [0.0] * 6
+    sc = scenario_from_dict(raw, tmp_path)
+    plan = robocal.plan_experiments(sc.problem, sc.options)
+    trials = 100
+    result = simulate(sc.problem, plan.q, plan.wrench_world,
+                      SimulationSettings(trials=trials, repeats=2), seed=4)
+    # repeats average the noise: the plan's prediction over sqrt(2)
+    np.testing.assert_allclose(result.predicted_rms_error,
+                               plan.evaluation.rms_error / np.sqrt(2), rtol=1e-12)
+    pooled = np.sqrt(np.mean(result.error_norm**2) / np.mean(result.predicted_rms_error**2))
+    assert abs(pooled - 1) < 3 / np.sqrt(2 * trials)
 
 
 def test_each_station_measures_what_it_sees_in_its_own_frame(two_station):
