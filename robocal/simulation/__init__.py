@@ -5,6 +5,7 @@
   :mod:`.sources` (placement, tool_point, compliance, ...).
 - :mod:`.truth`: a drawn true robot (:class:`TrueRobot`, :func:`draw_truth`).
 - :mod:`.trial`: one trial; :mod:`.virtual`: :func:`simulate` over many (:class:`SimulationResult`);
+  :mod:`.stations`: what several tracker stations read (each the targets it sees, in its frame);
   :mod:`.budget`: the work estimated first; :mod:`.dispatch`: here, an executor or Dask.
 - :mod:`.settings`: the ``[simulation]`` table (:class:`SimulationSettings`).
 - :mod:`.plan_problem`: the problem of a plan file; :mod:`.result_file`: ``simulation.json``;

@@ -54,7 +54,8 @@ class SimulationResult:
 
     Attributes:
         quantile: the quantile level. trials, seed, repeats: what was run.
-        sources: ``(name, settings)`` of each error source.
+        sources: ``(name, settings)`` of each error source drawn (not those that need more
+            tracker stations than the problem has).
         model_kind: the identification model.
         predicted_rms_error, predicted_quantile_error: (s,) m, from the plan's covariance
             (with its unmodelled_error and accuracy_floor).
