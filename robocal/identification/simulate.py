@@ -53,20 +53,35 @@ def simulate_measurements(applied: AppliedModel, q, wrench_world, sigma: float,
                 if kind == "distance":
                     out["d"].append(reading[a, t] + sigma * rng.normal())
                     continue
-                if kind == "pose":
-                    M = Tinv * pin.SE3(reading[a, t][:3, :3], reading[a, t][:3, 3])
-                    p = M.translation
-                    noise_rot = (sigma_rot or 0.0) * rng.normal(size=3)
-                    out["rv"].append(pin.log3(pin.exp3(noise_rot) @ M.rotation))
-                else:
-                    p = Tinv.act(reading[a, t])
-                out["p"].append(p + sigma * rng.normal(size=3))
+                p, rv = tracker_reading(Tinv, reading[a, t], kind, sigma, sigma_rot, rng)
+                out["p"].append(p)
+                if rv is not None:
+                    out["rv"].append(rv)
     N = len(out["e"])
     return MeasurementTable(
         kind, tuple(robot.joint_names), tuple(out["e"]), out["r"], ("1",) * N, out["q"],
         out["w"], out["t"], position_tracker=out["p"] if kind != "distance" else None,
         rotation_tracker=out["rv"] if kind == "pose" else None,
         distance=out["d"] if kind == "distance" else None, source="simulated")
+
+
+def tracker_reading(tracker_inverse: pin.SE3, reading, kind: str, sigma: float,
+                    sigma_rot: float | None, rng: np.random.Generator):
+    """One target's noisy reading in a tracker's frame: (position, m; rotation vector, rad, or
+    None for a position measurement).
+
+    Args:
+        tracker_inverse: the inverse of the tracker frame (world to tracker).
+        reading: the true world reading: a point (3,), or a 4x4 pose for a pose measurement.
+        kind: "position" or "pose". sigma, sigma_rot: noise per coordinate, m and rad.
+        rng: the generator; a pose draws its rotation noise, then its position noise.
+    """
+    if kind == "pose":
+        M = tracker_inverse * pin.SE3(reading[:3, :3], reading[:3, 3])
+        noise_rot = (sigma_rot or 0.0) * rng.normal(size=3)
+        rv = pin.log3(pin.exp3(noise_rot) @ M.rotation)
+        return M.translation + sigma * rng.normal(size=3), rv
+    return tracker_inverse.act(reading) + sigma * rng.normal(size=3), None
 
 
 def perturbed_values(model, rng: np.random.Generator, length_m: float = 1e-3,

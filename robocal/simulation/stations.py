@@ -12,7 +12,6 @@ station ids ``"1"``, ``"2"``... as a measurement sheet's (:mod:`robocal.identifi
 from __future__ import annotations
 
 import numpy as np
-import pinocchio as pin
 
 from ..errors import InvalidInput
 
@@ -54,6 +53,7 @@ def station_measurements(truth, q, wrench_world, frames, visible, sigma: float,
         visible: (m, k, t) bool.
         sigma: m; rng: the noise generator; sigma_rot: rad (pose); repeats: >= 1.
     """
+    from ..identification.simulate import tracker_reading
     from ..identification.table import MeasurementTable
 
     q = np.atleast_2d(np.asarray(q, dtype=float))
@@ -72,15 +72,10 @@ def station_measurements(truth, q, wrench_world, frames, visible, sigma: float,
     for a in range(len(q)):
         for rep in range(1, repeats + 1):
             for s, t in np.argwhere(seen[a]):
-                Tinv = inverse[s]
-                if kind == "pose":
-                    M = Tinv * pin.SE3(reading[a, t][:3, :3], reading[a, t][:3, 3])
-                    p = M.translation
-                    noise_rot = (sigma_rot or 0.0) * rng.normal(size=3)
-                    out["rv"].append(pin.log3(pin.exp3(noise_rot) @ M.rotation))
-                else:
-                    p = Tinv.act(reading[a, t])
-                out["p"].append(p + sigma * rng.normal(size=3))
+                p, rv = tracker_reading(inverse[s], reading[a, t], kind, sigma, sigma_rot, rng)
+                out["p"].append(p)
+                if rv is not None:
+                    out["rv"].append(rv)
                 out["e"].append(str(a + 1))
                 out["r"].append(rep)
                 out["s"].append(str(int(s) + 1))
