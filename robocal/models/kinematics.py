@@ -140,11 +140,7 @@ def chain_kinematics(robot: Robot, qs: np.ndarray) -> ChainKinematics:
     # the tool points as robot._point_jacobians computes them (numpy's matmul, slice by slice)
     points = robot.tool_points
     pos = np.matmul(points, np.ascontiguousarray(R_tool.transpose(0, 2, 1))) + t_tool[:, None, :]
-    r = pos - t_tool[:, None, :]
-    r_cross = np.zeros(r.shape + (3,))
-    r_cross[..., 0, 1], r_cross[..., 0, 2] = -r[..., 2], r[..., 1]
-    r_cross[..., 1, 0], r_cross[..., 1, 2] = r[..., 2], -r[..., 0]
-    r_cross[..., 2, 0], r_cross[..., 2, 1] = -r[..., 1], r[..., 0]
+    r_cross = skew(pos - t_tool[:, None, :])
     jac = np.empty((N, len(points), 6, n))
     jac[:, :, :3] = J_lin[:, None] - np.matmul(r_cross, J_ang[:, None])
     jac[:, :, 3:] = J_ang[:, None]
