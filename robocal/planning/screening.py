@@ -347,11 +347,8 @@ class MeanScreen(Screen):
             for u in range(0, n, GRAM_BLOCK):  # Y and diag(d) Y of a sub-block stay in L2
                 v = min(n, u + GRAM_BLOCK)
                 Y = (self.rows[a + u : a + v].reshape(-1, p) @ V).reshape(v - u, r, p)
-                DY = Y * d
-                for j in range(r):
-                    for k in range(j, r):
-                        S0[j, k, u:v] = S0[k, j, u:v] = np.einsum("nq,nq->n", Y[:, j], Y[:, k])
-                        E0[j, k, u:v] = E0[k, j, u:v] = np.einsum("nq,nq->n", DY[:, j], Y[:, k])
+                S0[:, :, u:v] = row_grams_soa(Y, Y, symmetric=True)
+                E0[:, :, u:v] = row_grams_soa(Y * d, Y, symmetric=True)
             S0[np.arange(r), np.arange(r)] += 1.0
             if self.N <= MEAN_PREFILTER_POOL:
                 return S0.transpose(2, 0, 1), E0.transpose(2, 0, 1), np.zeros(n)
