@@ -70,8 +70,7 @@ def _columns(robot, q, target=None):
     tau = GravityTorques.of(robot).load(q) if any(s == "sag" for s, _ in shapes) else None
     out = np.empty((len(q), 3, len(names)))
     for c, (shape, j) in enumerate(shapes):
-        x = {"sag": tau[:, j] if tau is not None else None, "sin": np.sin(q[:, j]),
-             "cos": np.cos(q[:, j])}[shape]
+        x = tau[:, j] if shape == "sag" else (np.sin if shape == "sin" else np.cos)(q[:, j])
         out[:, :, c] = J[:, :, j] * x[:, None]
     return out, names
 
@@ -99,7 +98,7 @@ def workspace_columns(R, q_ref: np.ndarray) -> np.ndarray:
     kin = chain_kinematics(robot, q_ref)
     p = kin.point_position_world[:, 0]
     cols = [model.test_rows(q_ref), np.repeat(np.eye(3)[None], len(q_ref), axis=0),
-            -np.array([skew(x) for x in p])]
+            -skew(p)]
     if R.n_tool:
         cols.append(kin.tool_rotation_world)
     Q, _ = np.linalg.qr(np.concatenate(cols, axis=2).reshape(3 * len(q_ref), -1))
