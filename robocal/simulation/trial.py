@@ -108,19 +108,19 @@ def registration(setup: TrialSetup, table) -> pin.SE3:
     nominal = setup.reference.apply(full_values=nominal_full_values(setup.reference))
     reading = nominal.measure(setup.q, setup.wrench_world)
     points = reading[..., :3, 3] if kind == "pose" else reading          # (m, k, 3)
-    if setup.stations_xyz is not None:  # the first station's points
+    measured = np.asarray(table.position_tracker)
+    if setup.stations_xyz is None:
+        points = np.repeat(points, setup.repeats, axis=0).reshape(-1, 3)  # table order
+        fallback = pin.SE3.Identity()
+    else:  # the first station's points
         first = np.array([s == "1" for s in table.station])
         e = np.array([int(x) - 1 for x in table.experiment])[first]
-        t = np.asarray(table.target)[first]
-        try:
-            return fit_rigid_transform(points[e, t], np.asarray(table.position_tracker)[first])
-        except InvalidInput:
-            return pin.SE3(np.eye(3), -np.asarray(setup.stations_xyz[0], dtype=float))
-    points = np.repeat(points, setup.repeats, axis=0).reshape(-1, 3)     # table order
+        points, measured = points[e, np.asarray(table.target)[first]], measured[first]
+        fallback = pin.SE3(np.eye(3), -np.asarray(setup.stations_xyz[0], dtype=float))
     try:
-        return fit_rigid_transform(points, np.asarray(table.position_tracker))
+        return fit_rigid_transform(points, measured)
     except InvalidInput:
-        return pin.SE3.Identity()
+        return fallback
 
 
 def run_trial(setup: TrialSetup, trial: int) -> TrialResult:
