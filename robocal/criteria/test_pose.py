@@ -72,7 +72,7 @@ def test_pose_eta_and_jacobian(B: np.ndarray, dB: np.ndarray | None, test_rows_s
 
 SUB_BLOCK = 64
 """Candidates per product in the exact evaluation with many test poses: a block of 64 (its
-product, 3 x 64 rows by 3 s columns, stays in L2 for s = 200) measured 1.2-1.4x faster than 128;
+products, 3 x 64 rows by 3 s columns, stay in L2 for s = 200) measured 1.2-1.4x faster than 128;
 the values do not depend on it."""
 
 test_pose_covariances.__test__ = False  # not pytest tests despite the names
@@ -172,28 +172,29 @@ class TestPose(TestRowsCriterion):
             W *= W
             dec = W.reshape(c, r, -1).sum(axis=1) @ self._blocks
             return (base[None] - dec).max(axis=-1)
-        # many: the product in sub-blocks that stay in cache, its columns ordered (row, test
-        # pose) so that the rows of each test pose are summed as contiguous slabs (the same
-        # additions in the same order as a sum over the rows of each test pose)
-        GPt = np.ascontiguousarray(
-            GP.reshape(self.s, self.r0, p).transpose(1, 0, 2).reshape(-1, p).T)  # (p, 3s)
-        # (into buffers allocated once: the same operations, fewer fresh pages per sub-block)
+        # many: in sub-blocks of candidates that stay in cache, one product per row of the test
+        # poses (r0 products of (r n, p) by (p, s)), into a buffer ordered (test row, candidate
+        # row, candidate, test pose) so that every sum below adds whole contiguous slabs: the
+        # same additions in the same order as summing the squares over the candidate's rows,
+        # then over the test pose's rows (the values do not depend on the blocks)
+        s, r0 = self.s, self.r0
+        H = np.ascontiguousarray(GP.reshape(s, r0, p).transpose(1, 2, 0))  # (r0, p, s)
+        Y = Y.reshape(c, r, p)
         out = np.empty(c)
-        n0 = min(c, SUB_BLOCK)
-        Wb, rb, db = (np.empty((n0 * r, GPt.shape[1])), np.empty((n0, self.r0, self.s)),
-                      np.empty((n0, self.s)))
+        Yb = Wb = None
         for a in range(0, c, SUB_BLOCK):
             n = min(c, a + SUB_BLOCK) - a
-            W = np.matmul(Y[a * r : (a + n) * r], GPt, out=Wb[: n * r])  # (n r, 3s)
-            np.multiply(W, W, out=W)
-            rs = np.sum(W.reshape(n, r, self.r0, self.s), axis=1, out=rb[:n])  # (n, r0, s)
-            dec = db[:n]
-            if self.r0 == 1:
-                dec[...] = rs[:, 0]
-            else:
-                np.add(rs[:, 0], rs[:, 1], out=dec)
-            for k in range(2, self.r0):
-                dec += rs[:, k]
+            if Yb is None or Yb.shape[1] != n:  # allocated once (and once for a last, short one)
+                Yb, Wb = np.empty((r, n, p)), np.empty((r0, r, n, s))
+            Yb[...] = Y[a : a + n].transpose(1, 0, 2)
+            np.matmul(Yb.reshape(r * n, p), H, out=Wb.reshape(r0, r * n, s))
+            np.multiply(Wb, Wb, out=Wb)
+            rs = Wb[:, 0]  # (r0, n, s): sums over the candidate's rows
+            for k in range(1, r):
+                np.add(rs, Wb[:, k], out=rs)
+            dec = rs[0]  # (n, s): then over the test pose's rows
+            for k in range(1, r0):
+                np.add(dec, rs[k], out=dec)
             np.subtract(base[None], dec, out=dec)
             out[a : a + n] = dec.max(axis=-1)
         return out
