@@ -141,8 +141,9 @@ def part_combined(robot_name: str, quick: bool):
     print(f"   dense sweep (30 positions):         {t_sweep:7.2f} s, {flops / t_sweep / 1e9:.2f} GFLOP/s")
     print(f"   same sweep, inverses recomputed:    {t_naive:7.2f} s (from {positions} positions)")
     print(f"   ratio naive / rank-r:               {t_naive / t_sweep:7.1f}x")
-    print(f"   numpy matrix product, 1 thread:     {gemm_gflops():7.2f} GFLOP/s; sweep reaches "
-          f"{flops / t_sweep / 1e9 / gemm_gflops():.0%} of it")
+    gemm = gemm_gflops()
+    print(f"   numpy matrix product, 1 thread:     {gemm:7.2f} GFLOP/s; sweep reaches "
+          f"{flops / t_sweep / 1e9 / gemm:.0%} of it")
     print("   dense sweep time against candidates (test poses fixed) and test poses (candidates "
           "fixed):")
     for frac in (0.25, 0.5, 1.0):
@@ -247,19 +248,33 @@ def _stage_text(rec: dict) -> str:
     return _stage_seconds_text(rec["stages"])
 
 
-def dense_sweep_share(N: int = 5000) -> tuple[float, float]:
+def dense_sweep_share(N: int = 5000, rounds: int = 3) -> list[tuple[float, float]]:
     """GFLOP/s of one dense exchange sweep (every candidate evaluated, UR10 combined, 200 test
-    poses, m = 30) and numpy's one-thread matrix product measured just before and after it."""
+    poses, m = 30) and of numpy's one-thread matrix product measured just before it, in
+    ``rounds`` alternated rounds: [(sweep, product), ...]. Both rates move with the machine's
+    load (the product's by up to 1.6x between runs here), so the share is taken from the best
+    round of each."""
     problem = combined_problem("ur10")
     pool = build_pool(problem.model, N // 25, 24, 300.0, problem.row_sigma,
                       np.random.default_rng(0))
     n, r, p = pool.rows.shape
     obj = TestPose(problem.scaled_test_rows())
     start = greedy_start(pool.rows, 30, np.random.default_rng(1), random_first=10)
-    g0 = gemm_gflops()
-    _, t = _timed(exchange, pool.rows, obj, start, max_sweeps=1, screen=False)
-    gemm = 0.5 * (g0 + gemm_gflops())
-    return sweep_flops(n, r, p, 200) * 30 / t / 1e9, gemm
+    out = []
+    for _ in range(rounds):
+        gemm = gemm_gflops()
+        _, t = _timed(exchange, pool.rows, obj, start, max_sweeps=1, screen=False)
+        out.append((sweep_flops(n, r, p, 200) * 30 / t / 1e9, gemm))
+    return out
+
+
+def dense_sweep_text(rounds: list[tuple[float, float]]) -> str:
+    """The best sweep rate against the best product rate, and each round's share."""
+    rate, gemm = max(x for x, _ in rounds), max(g for _, g in rounds)
+    each = ", ".join(f"{x / g:.0%}" for x, g in rounds)
+    return (f"{rate:.2f} GFLOP/s, {rate / gemm:.0%} of numpy's one-thread matrix product "
+            f"({gemm:.2f} GFLOP/s; best of {len(rounds)} alternated rounds each; the rounds' "
+            f"own shares {each})")
 
 
 def part_whole_plans(quick: bool, legacy_up_to: int, baseline: str | None = None):
@@ -294,9 +309,8 @@ def part_whole_plans(quick: bool, legacy_up_to: int, baseline: str | None = None
                      f"same plan: {same}")
         print(line, f"; peak {_peak_mb():.0f} MB", flush=True)
     jobs_speedup(5000 if quick else 20000, rounds=1)
-    rate, gemm = dense_sweep_share()
-    print(f"   dense sweep (every candidate evaluated, N = 5000): {rate:.2f} GFLOP/s, "
-          f"{rate / gemm:.0%} of numpy's one-thread matrix product ({gemm:.2f} GFLOP/s, same run)")
+    print(f"   dense sweep (every candidate evaluated, N = 5000): "
+          f"{dense_sweep_text(dense_sweep_share())}")
     print(f"   peak memory so far: {_peak_mb():.0f} MB")
 
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from problems import TtyBuffer
 
-from robocal.criteria.test_pose import SUB_BLOCK
+from robocal.criteria.test_pose import sub_block
 from robocal.errors import InvalidInput
 from robocal.planning import budget as budget_module
 from robocal.planning.budget import (
@@ -74,12 +74,19 @@ def test_the_test_poses_enter_memory_and_time_as_the_model_says(paper):
     is reported per stage (none for the pool)."""
     model, opt = paper.problem.model, paper.options
     r, p, m, nv, r0 = model.rows_per_experiment, len(model.parameter_names), opt.experiments, 5, 3
-    words = 2 * r0 * p + p * p + max(2 * SUB_BLOCK * r * r0, 3 * m * nv * r * r0)
+
+    def words(s):  # the documented model: rows, then the largest array held at once
+        return s * (2 * r0 * p + p * p) + max(2 * sub_block(r, r0, s) * r * r0 * s,
+                                              3 * m * nv * r * r0 * s, 8 * min(s, 256) * 64**2)
+
     budgets = [estimate(_with_test_poses(paper.problem, s), opt, available=10**12)
                for s in (10_000, 11_000, 12_000, 100_000, 1000, 100)]
     a, b, c, big, small, tiny = budgets
-    assert b.test_pose_bytes - a.test_pose_bytes == pytest.approx(8 * 1000 * words, rel=1e-12)
-    assert c.test_pose_bytes - b.test_pose_bytes == pytest.approx(8 * 1000 * words, rel=1e-12)
+    for s, budget in zip((10_000, 11_000, 12_000, 100_000, 1000, 100), budgets):
+        assert budget.test_pose_bytes == pytest.approx(8 * words(s), rel=1e-12)
+    # the exchange's sub-block: 64 candidates with few test poses, down to 8 with many
+    assert sub_block(r, r0, 10) == 64 and sub_block(r, r0, 10_000) == 8
+    assert 8 < sub_block(3, 3, 200) < 64
     rows = 2 * r0 * p + p * p
     assert small.test_pose_bytes == pytest.approx(8 * (1000 * rows + 8 * 256 * 64**2), rel=1e-12)
     assert tiny.test_pose_bytes == pytest.approx(8 * 100 * (rows + 8 * 64**2), rel=1e-12)
@@ -94,8 +101,9 @@ def test_the_test_poses_enter_memory_and_time_as_the_model_says(paper):
         assert c.test_pose_seconds[stage] == pytest.approx(12_000 * rate, rel=1e-9)
     assert c.test_pose_seconds["pool"] == 0.0
     assert estimate(_with_test_poses(paper.problem, 1), opt).test_pose_seconds["evaluate"] > 0
-    # 100 000 test poses on the 2R arm: about a GB and minutes, mostly the test poses
-    assert 0.8e9 < big.test_pose_bytes < big.memory_bytes < 2e9
+    # 100 000 test poses on the 2R arm: about half a GB (the refinement's Jacobians) and minutes,
+    # mostly the test poses
+    assert 0.4e9 < big.test_pose_bytes < big.memory_bytes < 1e9
     assert big.test_pose_seconds["evaluate"] > 0.5 * big.seconds
 
 

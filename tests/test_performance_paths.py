@@ -18,7 +18,7 @@ from problems import (
 )
 from threadpoolctl import threadpool_limits
 
-from robocal.criteria import TestPose, TestPoseMean
+from robocal.criteria import TestPose, TestPoseMean, entry_major, test_pose
 from robocal.planning import bound, screening
 from robocal.planning.exchange import exchange, greedy_start
 
@@ -129,21 +129,35 @@ def test_entry_major_factorisations():
     rng = np.random.default_rng(4)
     X = rng.normal(size=(50, 4, 9))
     S = np.eye(4) + X @ X.transpose(0, 2, 1)
-    St = screening.soa(S)
-    L, ok = screening.cholesky_soa(St)
+    St = entry_major.soa(S)
+    L, ok = entry_major.cholesky_soa(St)
     assert ok.all()
     np.testing.assert_allclose(L.transpose(2, 0, 1), np.linalg.cholesky(S), rtol=1e-12)
-    Li = screening.lower_inverse_soa(L)
+    Li = entry_major.lower_inverse_soa(L)
     np.testing.assert_allclose(Li.transpose(2, 0, 1), np.linalg.inv(np.linalg.cholesky(S)),
                                rtol=1e-10, atol=1e-12)
     Y = rng.normal(size=(50, 3, 9))
-    np.testing.assert_allclose(screening.gram_soa(screening.soa(X), screening.soa(Y)),
-                               screening.soa(X @ Y.transpose(0, 2, 1)), rtol=1e-12, atol=1e-12)
-    np.testing.assert_allclose(screening.row_grams_soa(X, X, symmetric=True),
-                               screening.soa(X @ X.transpose(0, 2, 1)), rtol=1e-12)
+    np.testing.assert_allclose(entry_major.gram_soa(entry_major.soa(X), entry_major.soa(Y)),
+                               entry_major.soa(X @ Y.transpose(0, 2, 1)), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(entry_major.row_grams_soa(X, X, symmetric=True),
+                               entry_major.soa(X @ X.transpose(0, 2, 1)), rtol=1e-12)
     bad = S.copy()
     bad[3] = -np.eye(4)
-    assert not screening.cholesky_soa(screening.soa(bad))[1][3]
+    assert not entry_major.cholesky_soa(entry_major.soa(bad))[1][3]
+
+
+@pytest.mark.parametrize("r", [1, 3, 6])
+def test_entry_major_forward_substitution_solves_each_candidate(r):
+    """``lower_solve_rows``: L_c^-1 B_c for every candidate, against a dense solve, laid out by
+    row of the result."""
+    rng = np.random.default_rng(r)
+    X = rng.normal(size=(40, r, r + 2))
+    L = np.linalg.cholesky(np.eye(r) + X @ X.transpose(0, 2, 1))
+    B = rng.normal(size=(40, r, 7))
+    Y = entry_major.lower_solve_rows(entry_major.soa(L), B)
+    assert Y.shape == (r, 40, 7)
+    np.testing.assert_allclose(Y.transpose(1, 0, 2), np.linalg.solve(L, B), rtol=1e-12,
+                               atol=1e-12)
 
 
 @pytest.mark.parametrize("k", [1, 2, 4])
@@ -152,7 +166,7 @@ def test_row_max_is_numpys_max(k):
     included."""
     v = np.random.default_rng(k).normal(size=(40, k))
     v[3, 0], v[5, -1], v[7] = np.nan, -np.inf, -np.inf
-    np.testing.assert_array_equal(screening.row_max(v), v.max(axis=1))
+    np.testing.assert_array_equal(entry_major.row_max(v), v.max(axis=1))
 
 
 # -- the mean screen ------------------------------------------------------------------------------
@@ -285,3 +299,16 @@ def test_many_test_pose_additions_direct_and_the_same_bits_on_any_subset(r0):
     for size in (1, 63, 64, 65, 130):
         idx = np.sort(rng.choice(len(rows), size, replace=False))
         np.testing.assert_array_equal(crit.additions(M, rows[idx]), full[idx])
+
+
+@pytest.mark.parametrize("words", [1, 20_000, 10**9])
+def test_many_test_pose_additions_do_not_depend_on_the_sub_block(words, monkeypatch):
+    """The sub-block (8 to 64 candidates, from the words its product may hold) changes only the
+    work: the same bits for the fewest, an intermediate and the most candidates per block."""
+    rows, G = random_rows(150, 3, 6, 41), random_test_rows(90, 3, 6, 42)
+    crit = TestPose(G)
+    M = np.einsum("crp,crq->pq", rows[:4], rows[:4])
+    full = crit.additions(M, rows)
+    monkeypatch.setattr(test_pose, "SUB_BLOCK_WORDS", words)
+    assert test_pose.sub_block(3, 3, 90) == {1: 8, 20_000: 24, 10**9: 64}[words]
+    np.testing.assert_array_equal(crit.additions(M, rows), full)

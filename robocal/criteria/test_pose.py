@@ -20,6 +20,7 @@ import scipy.linalg
 
 from ..errors import InvalidInput
 from .base import Criterion, Epigraph, cholesky_or_none, stacked_information, woodbury_parts
+from .entry_major import cholesky_soa, lower_solve_rows, row_grams_soa
 
 
 def test_pose_covariances(L: np.ndarray, test_rows_scaled: np.ndarray) -> np.ndarray:
@@ -70,10 +71,21 @@ def test_pose_eta_and_jacobian(B: np.ndarray, dB: np.ndarray | None, test_rows_s
     return f, J.reshape(m * nv, s).T
 
 
+SUB_BLOCK_WORDS = 80_000
+"""Words of the product of one sub-block of candidates with every test pose in the exact
+evaluation with many test poses (:func:`sub_block`): about 640 kB, a third of a core's L2.
+Measured on UR10-sized rows (r = 3, 6, 9; p = 12-40; s = 200-1000), the best sub-blocks held
+58 000-115 000 words; 64 candidates at s = 1000 were 1.26x slower than 8."""
+
 SUB_BLOCK = 64
-"""Candidates per product in the exact evaluation with many test poses: a block of 64 (its
-products, 3 x 64 rows by 3 s columns, stay in L2 for s = 200) measured 1.2-1.4x faster than 128;
-the values do not depend on it."""
+"""The most candidates in one sub-block (few test poses); the fewest is 8."""
+
+
+def sub_block(r: int, r0: int, s: int) -> int:
+    """Candidates per sub-block of the exact evaluation with s test poses of r0 rows, for
+    candidates of r rows (the values do not depend on it)."""
+    return max(8, min(SUB_BLOCK, SUB_BLOCK_WORDS // (r * r0 * s)))
+
 
 test_pose_covariances.__test__ = False  # not pytest tests despite the names
 test_pose_eta.__test__ = False
@@ -161,32 +173,48 @@ class TestPose(TestRowsCriterion):
         # trace(G_j (M + B^T B)^-1 G_j^T) = trace(G_j P G_j^T) - ||L^-1 B P G_j^T||^2 with
         # L L^T = S = I + B P B^T: whiten each candidate's rows by L^-1 first, so that the big
         # product is a single matrix multiplication (compute-bound) over all candidates
-        P, U, S = woodbury_parts(factor, rows)
         c, r, p = rows.shape
+        if self.s > 64:
+            return self._many_additions(factor, rows)
+        P, U, S = woodbury_parts(factor, rows)
         GP = self.G @ P  # (3s, p)
         base = np.sum(GP * self.G, axis=1).reshape(self.s, self.r0).sum(axis=1)
         Linv = np.linalg.inv(np.linalg.cholesky(S))  # (c, r, r), S has eigenvalues >= 1
         Y = (Linv @ rows).reshape(-1, p)  # (c r, p)
-        if self.s <= 64:  # few test poses: sum the 3 rows of each by a small matrix product
-            W = Y @ GP.T  # (c r, 3s)
-            W *= W
-            dec = W.reshape(c, r, -1).sum(axis=1) @ self._blocks
-            return (base[None] - dec).max(axis=-1)
-        # many: in sub-blocks of candidates that stay in cache, one product per row of the test
+        # few test poses: sum the 3 rows of each by a small matrix product
+        W = Y @ GP.T  # (c r, 3s)
+        W *= W
+        dec = W.reshape(c, r, -1).sum(axis=1) @ self._blocks
+        return (base[None] - dec).max(axis=-1)
+
+    def _many_additions(self, factor, rows):
+        """:meth:`_additions` with many test poses (s > 64), where the product with the test
+        rows is most of the work: the candidates' factors entry-major (a few vector operations
+        instead of one small LAPACK call per candidate), then the product in sub-blocks."""
+        c, r, p = rows.shape
+        P = scipy.linalg.cho_solve(factor, np.eye(p))
+        U = (rows.reshape(-1, p) @ P).reshape(c, r, p)
+        St = row_grams_soa(U, rows, symmetric=True)  # B P B^T, (r, r, c)
+        for k in range(r):
+            St[k, k] += 1.0
+        Y = lower_solve_rows(cholesky_soa(St)[0], rows)  # L^-1 B, (r, c, p); S >= I
+        GP = self.G @ P  # (3s, p)
+        base = np.sum(GP * self.G, axis=1).reshape(self.s, self.r0).sum(axis=1)
+        # in sub-blocks of candidates that stay in cache, one product per row of the test
         # poses (r0 products of (r n, p) by (p, s)), into a buffer ordered (test row, candidate
         # row, candidate, test pose) so that every sum below adds whole contiguous slabs: the
         # same additions in the same order as summing the squares over the candidate's rows,
         # then over the test pose's rows (the values do not depend on the blocks)
         s, r0 = self.s, self.r0
         H = np.ascontiguousarray(GP.reshape(s, r0, p).transpose(1, 2, 0))  # (r0, p, s)
-        Y = Y.reshape(c, r, p)
         out = np.empty(c)
         Yb = Wb = None
-        for a in range(0, c, SUB_BLOCK):
-            n = min(c, a + SUB_BLOCK) - a
+        step = sub_block(r, r0, s)
+        for a in range(0, c, step):
+            n = min(c, a + step) - a
             if Yb is None or Yb.shape[1] != n:  # allocated once (and once for a last, short one)
                 Yb, Wb = np.empty((r, n, p)), np.empty((r0, r, n, s))
-            Yb[...] = Y[a : a + n].transpose(1, 0, 2)
+            Yb[...] = Y[:, a : a + n]
             np.matmul(Yb.reshape(r * n, p), H, out=Wb.reshape(r0, r * n, s))
             np.multiply(Wb, Wb, out=Wb)
             rs = Wb[:, 0]  # (r0, n, s): sums over the candidate's rows

@@ -10,7 +10,8 @@
   9.8 and 64 MB; KR 270 combined, N = 1 400 and 4 200: 7.7 and 14 MB; 200 test poses) and err on
   the high side. The s test poses (:func:`memory_of_test_poses`) add their rows (``2 r0 p + p^2``
   numbers each, r0 = 3) and the largest of the arrays the stages hold one at a time: the
-  exchange's product of 64 candidates with every test pose (``2 64 r r0 s``), the refinement's
+  exchange's product of a sub-block of n candidates with every test pose (``2 n r r0 s``, n from
+  64 down to 8 as s grows), the refinement's
   Jacobians of every test pose's error (``3 m nv r r0 s``) and the quantiles' blocks of 256
   test poses times 4 096 directions (8 of them: 67 MB from 256 test poses on). Nothing in the
   estimate is a candidates x test poses array: none is held (the exchange works in blocks).
@@ -305,10 +306,11 @@ def _variables_per_experiment(model, options) -> int:
 def memory_of_test_poses(problem, options, s: int | None = None) -> float:
     """Memory that grows with the s test poses, bytes: their rows (s r0 p, twice) and the bound's
     (s p^2), plus the largest of the arrays the stages hold one at a time: the exchange's product
-    of a block of 64 candidates with every test pose (``2 64 r r0 s``), the refinement's
+    of a sub-block of n candidates with every test pose (``2 n r r0 s``, n from
+    :func:`~robocal.criteria.test_pose.sub_block`: 64 down to 8), the refinement's
     Jacobians of every test pose's error (``3 m nv r r0 s``), and the quantiles' blocks of 256
     test poses times 4 096 directions (8 of them, :mod:`robocal.quantile`)."""
-    from ..criteria.test_pose import SUB_BLOCK
+    from ..criteria.test_pose import sub_block
     from ..quantile import BLOCK_ROWS, SPHERE_NODES
 
     model = problem.model
@@ -317,7 +319,7 @@ def memory_of_test_poses(problem, options, s: int | None = None) -> float:
     r, p = int(model.rows_per_experiment), len(model.parameter_names)
     nv = _variables_per_experiment(model, options)
     tests = _uses_test_poses(options.criterion)
-    exchange = 2 * SUB_BLOCK * r * r0 * s if tests else 0
+    exchange = 2 * sub_block(r, r0, s) * r * r0 * s if tests else 0
     refine = 3 * int(options.experiments) * nv * r * r0 * s if tests and options.refine else 0
     quantile = 8 * min(s, BLOCK_ROWS) * SPHERE_NODES**2
     return 8.0 * (s * (2 * r0 * p + p * p) + max(exchange, refine, quantile))
