@@ -19,7 +19,8 @@ Prints figures measured in one run (ratios, not absolute targets):
    ``git worktree add /tmp/base e1217e7``) each case is also planned by that code in a child
    process, alternated with this one, and the CPU and wall ratios and plan identity printed.
    Then -j 1 against -j 2 (same plan), the dense sweep's GFLOP/s as a share of numpy's
-   one-thread matrix product measured around it, and the peak memory.
+   one-thread matrix product (the best of three alternated rounds of each, and each round's own
+   share), and the peak memory.
 5. A sweep over m (5..100) for UR10 geometric, UR10 combined and the KR 270 on its track
    (combined), N = 5k: whole plan and stage times.
 6. Refinement: m = 300 on the paper's 2R arm and m = 100 UR10 combined, block-coordinate against
