@@ -60,12 +60,13 @@ Example, the reference paper's segment::
     nodes = 61
     wrench = [0.0, 100.0, 0.0, 0.0, 0.0, 0.0]
     ik_seed = [0.5, -1.2]
+
+The shapes are computed by :mod:`robocal.path_shapes` (segment, polyline, arc) and the CSV file
+is read by :mod:`robocal.path_file`; both are re-exported here.
 """
 
 from __future__ import annotations
 
-import csv
-import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -73,10 +74,11 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from .checks import check_count, check_finite, check_matrix, check_positive, check_vector
-from .errors import InvalidInput, RobocalError, ScenarioError, UnreachablePoses, as_scenario_error
-from .files import data_lines, read_text_file
+from .checks import check_finite, check_matrix, check_vector
+from .errors import InvalidInput, ScenarioError, UnreachablePoses, as_scenario_error
 from .ik import follow_path
+from .path_file import CSV_ORIENTATION, CSV_POSITION, CSV_WRENCH, CsvPath, read_path_csv
+from .path_shapes import MAX_NODES, _readonly, arc, polyline, segment
 from .robot import Robot
 
 KINDS = ("segment", "polyline", "arc", "csv")
@@ -89,9 +91,6 @@ _KIND_KEYS = {
 }
 _REQUIRED = {**_KIND_KEYS, "polyline": ("points",)}
 WORKPIECE_KEYS = ("rpy", "xyz")
-CSV_POSITION = ("x", "y", "z")
-CSV_ORIENTATION = ("roll", "pitch", "yaw")
-CSV_WRENCH = ("fx", "fy", "fz", "mx", "my", "mz")
 
 
 @dataclass(frozen=True)
@@ -109,165 +108,6 @@ class TestPoses:
     q: np.ndarray
     wrench_world: np.ndarray
     position_world: np.ndarray
-
-
-MAX_NODES = 100_000
-"""Most nodes one path may have (``nodes``, the nodes a ``spacing`` gives, a polyline's points,
-a CSV file's lines): each node is a test pose (an IK solve, and rows that every candidate's
-evaluation visits), so more is refused before anything is allocated."""
-
-
-# -- shapes, in part coordinates ---------------------------------------------------------------
-def segment(start, end, nodes: int) -> np.ndarray:
-    """``nodes`` points equally spaced from ``start`` to ``end`` (both included), (nodes, 3), m."""
-    a = check_vector(start, 3, "start ([x, y, z], m)")
-    b = check_vector(end, 3, "end ([x, y, z], m)")
-    nodes = check_count(nodes, "nodes", minimum=2, maximum=MAX_NODES)
-    if np.linalg.norm(b - a) == 0:
-        raise InvalidInput(f"start and end are the same point {a.tolist()}; give distinct points")
-    return _readonly(a + np.linspace(0.0, 1.0, nodes)[:, None] * (b - a))
-
-
-def polyline(points, nodes: int | None = None, spacing: float | None = None) -> np.ndarray:
-    """Nodes along the polyline through ``points`` (k, 3), m.
-
-    With ``nodes``: that many nodes equally spaced along the length, both ends included. With
-    ``spacing`` (m): every segment split into equal parts no longer than ``spacing``, corners
-    included. With neither: the points are the nodes.
-    """
-    P = check_matrix(points, 3, "points (one [x, y, z] per corner, m)")
-    if P.shape[0] < 2:
-        raise InvalidInput(f"points must hold at least 2 corners, got {P.shape[0]}")
-    lengths = np.linalg.norm(np.diff(P, axis=0), axis=1)
-    if np.any(lengths == 0):
-        k = int(np.argmax(lengths == 0))
-        raise InvalidInput(f"points[{k + 1}] repeats points[{k}] = {P[k].tolist()}; remove it")
-    if nodes is not None and spacing is not None:
-        raise InvalidInput("give either nodes or spacing for a polyline, not both")
-    if nodes is not None:
-        nodes = check_count(nodes, "nodes", minimum=2, maximum=MAX_NODES)
-        s = np.concatenate([[0.0], np.cumsum(lengths)])
-        t = np.linspace(0.0, s[-1], nodes)
-        return _readonly(np.column_stack([np.interp(t, s, P[:, k]) for k in range(3)]))
-    if spacing is not None:
-        spacing = check_positive(spacing, "spacing (m)")
-        counts = [max(1, math.ceil(length / spacing - 1e-9)) for length in lengths]
-        if 1 + sum(counts) > MAX_NODES:
-            raise InvalidInput(f"spacing = {spacing:g} m gives {1 + sum(counts)} nodes along the "
-                               f"{float(np.sum(lengths)):g} m polyline, more than the supported "
-                               f"{MAX_NODES}; raise spacing")
-        out = [P[:1]]
-        for a, b, parts in zip(P[:-1], P[1:], counts):
-            out.append(a + np.linspace(0.0, 1.0, parts + 1)[1:, None] * (b - a))
-        return _readonly(np.concatenate(out))
-    return P
-
-
-def arc(center, start, normal, sweep: float, nodes: int) -> np.ndarray:
-    """``nodes`` points on a circular arc, equally spaced, both ends included, (nodes, 3), m.
-
-    The circle has centre ``center`` and axis ``normal``; the arc begins at ``start`` (radius =
-    its distance from the centre, ``start - center`` perpendicular to ``normal``) and turns by
-    ``sweep`` rad about ``normal`` (right-hand rule; negative turns clockwise), 0 < |sweep| <= 2 pi.
-    """
-    c = check_vector(center, 3, "center ([x, y, z], m)")
-    s = check_vector(start, 3, "start ([x, y, z], m)")
-    a = check_vector(normal, 3, "normal ([nx, ny, nz])")
-    nodes = check_count(nodes, "nodes", minimum=2, maximum=MAX_NODES)
-    if np.linalg.norm(a) == 0:
-        raise InvalidInput("normal must be a nonzero vector (the axis of the circle)")
-    a = a / np.linalg.norm(a)
-    u = s - c
-    radius = float(np.linalg.norm(u))
-    if radius == 0:
-        raise InvalidInput("start equals center: the arc would have radius 0")
-    if abs(float(u @ a)) > 1e-6 * radius:
-        raise InvalidInput(
-            f"start - center = {u.tolist()} must be perpendicular to normal {a.tolist()}; its "
-            f"component along normal is {float(u @ a):.6g} m (move start into the circle's plane)"
-        )
-    try:
-        sweep = float(sweep)
-    except (TypeError, ValueError) as err:
-        raise InvalidInput(f"sweep must be an angle in rad, got {sweep!r}") from err
-    if not (math.isfinite(sweep) and 0 < abs(sweep) <= 2 * math.pi + 1e-12):
-        raise InvalidInput(f"sweep must satisfy 0 < |sweep| <= 2 pi (rad), got {sweep!r}")
-    theta = np.linspace(0.0, sweep, nodes)[:, None]
-    return _readonly(c + np.cos(theta) * u + np.sin(theta) * np.cross(a, u))
-
-
-@dataclass(frozen=True)
-class CsvPath:
-    """A path read by :func:`read_path_csv`, part coordinates.
-
-    Attributes:
-        position_part: nodes (s, 3), m.
-        rotation_part: tool orientations (s, 3, 3) or None when the file has no roll, pitch, yaw.
-        wrench_part: wrenches (s, 6), N and N·m, part axes, or None when the file has none.
-    """
-
-    position_part: np.ndarray
-    rotation_part: np.ndarray | None
-    wrench_part: np.ndarray | None
-
-
-def read_path_csv(path: str | Path) -> CsvPath:
-    """Read a CSV path file (format in the module docstring).
-
-    Raises:
-        ScenarioError: the file is missing, has unknown or incomplete columns, or a bad value.
-    """
-    path = Path(path)
-    try:
-        text = read_text_file(path, "path file")
-    except RobocalError as err:
-        raise ScenarioError(f"cannot read the path file: {err}") from err
-    lines = data_lines(text)
-    if not lines:
-        raise ScenarioError(
-            f"{path} is empty: give a header line such as x,y,z, then one node a line"
-        )
-    if len(lines) - 1 > MAX_NODES:
-        raise ScenarioError(f"{path} has {len(lines) - 1} nodes, more than the supported "
-                            f"{MAX_NODES}; give fewer lines")
-    rows = list(csv.reader(line for _, line in lines))
-    header = [h.strip().lower() for h in rows[0]]
-    valid = CSV_POSITION + CSV_ORIENTATION + CSV_WRENCH
-    unknown = [h for h in header if h not in valid]
-    if unknown or len(set(header)) != len(header):
-        what = f"unknown columns {unknown}" if unknown else "repeated columns"
-        raise ScenarioError(
-            f"{path}: {what} in the header {header}; valid columns: {', '.join(valid)}"
-        )
-    groups = {}
-    for group, names, required in (("position", CSV_POSITION, True),
-                                   ("orientation", CSV_ORIENTATION, False),
-                                   ("wrench", CSV_WRENCH, False)):
-        present = [h for h in names if h in header]
-        if (present or required) and len(present) != len(names):
-            missing = [h for h in names if h not in header]
-            raise ScenarioError(f"{path}: the header lacks the {group} columns {missing} "
-                                f"(give all of {', '.join(names)}{'' if required else ' or none'})")
-        groups[group] = [header.index(h) for h in names] if present else None
-    values = np.empty((len(rows) - 1, len(header)))
-    for k, ((n, _), row) in enumerate(zip(lines[1:], rows[1:])):
-        if len(row) != len(header):
-            raise ScenarioError(
-                f"{path}, line {n}: {len(row)} values, but the header names {len(header)} columns"
-            )
-        try:
-            values[k] = [float(v) for v in row]
-        except ValueError as err:
-            raise ScenarioError(f"{path}, line {n}: {err}; give numbers (m, rad, N, N·m)") from err
-        if not np.all(np.isfinite(values[k])):
-            raise ScenarioError(f"{path}, line {n}: NaN or infinite value")
-    if values.shape[0] == 0:
-        raise ScenarioError(f"{path} has a header but no nodes")
-    rot = None
-    if groups["orientation"] is not None:
-        rot = np.array([pin.rpy.rpyToMatrix(*v) for v in values[:, groups["orientation"]]])
-    wrench = None if groups["wrench"] is None else _readonly(values[:, groups["wrench"]])
-    return CsvPath(_readonly(values[:, groups["position"]]), _readonly(rot), wrench)
 
 
 # -- placement and test poses ------------------------------------------------------------------
@@ -496,9 +336,6 @@ def _scenario(build: Callable, table: str = "[test_path]"):
     return as_scenario_error(build, table)
 
 
-def _readonly(arr):
-    if arr is None:
-        return None
-    arr = np.array(arr, dtype=float)
-    arr.setflags(write=False)
-    return arr
+__all__ = ["CSV_ORIENTATION", "CSV_POSITION", "CSV_WRENCH", "CsvPath", "KINDS", "MAX_NODES", "PathTask",
+           "TestPoses", "WORKPIECE_KEYS", "arc", "path_task", "polyline", "read_path_csv", "segment",
+           "test_poses", "test_poses_from_table", "transform_part_to_world"]
