@@ -5,13 +5,13 @@
 
 * **memory** (bytes): the candidate pool holds, per candidate (a configuration times a load),
   the raw and the whitened rows (``2 r p`` numbers: r rows per experiment, p parameters), the
-  chain kinematics the rows are made from (about ``12 n`` numbers for n joints) and about 500
-  numbers of per-candidate work, 8 bytes each, plus a fixed overhead. The counts were fitted to
+  chain kinematics the rows are made from (``24 n`` numbers for n joints) and 510 numbers
+  of per-candidate work, 8 bytes each, plus a fixed overhead. The counts were fitted to
   :mod:`tracemalloc` peaks of :func:`~robocal.plan_experiments` (2R arm, N = 6 144 and 49 152:
   9.8 and 64 MB; KR 270 combined, N = 1 400 and 4 200: 7.7 and 14 MB; 200 test poses) and err on
   the high side. The s test poses (:func:`memory_of_test_poses`) add their rows (``2 r0 p + p^2``
   numbers each, r0 = 3) and the largest of the arrays the stages hold one at a time: the
-  exchange's product of a sub-block of n candidates with every test pose (``2 n r r0 s``, n from
+  exchange's product of a sub-block of b candidates with every test pose (``2 b r r0 s``, b from
   64 down to 8 as s grows), the refinement's
   Jacobians of every test pose's error (``3 m nv r r0 s``) and the quantiles' blocks of 256
   test poses times 4 096 directions (8 of them: 67 MB from 256 test poses on). Nothing in the
