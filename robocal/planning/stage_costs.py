@@ -12,8 +12,8 @@
   the high side. The s test poses (:func:`memory_of_test_poses`) add their rows (``2 r0 p + p^2``
   numbers each, r0 = 3) and the largest of the arrays the stages hold one at a time: the
   exchange's product of a sub-block of b candidates with every test pose (``2 b r r0 s``, b from
-  64 down to 8 as s grows), the refinement's
-  Jacobians of every test pose's error (``3 m nv r r0 s``) and the quantiles' blocks of 256
+  64 down to 8 as s grows), the refinement's Jacobians of every test pose's error
+  (``3 m nv r r0 s``) and the quantiles' blocks of 256
   test poses times 4 096 directions (8 of them: 67 MB from 256 test poses on). Nothing in the
   estimate is a candidates x test poses array: none is held (the exchange works in blocks).
 * **time** (s) per stage, from per-unit rates fitted to the CPU time (``time.process_time``) of
@@ -157,7 +157,7 @@ def pool_bytes(N: int, r: int, p: int, n: int) -> float:
 def memory_of_test_poses(problem, options, s: int | None = None) -> float:
     """Memory that grows with the s test poses, bytes: their rows (s r0 p, twice) and the bound's
     (s p^2), plus the largest of the arrays the stages hold one at a time: the exchange's product
-    of a sub-block of n candidates with every test pose (``2 n r r0 s``, n from
+    of a sub-block of b candidates with every test pose (``2 b r r0 s``, b from
     :func:`~robocal.criteria.test_pose.sub_block`: 64 down to 8), the refinement's
     Jacobians of every test pose's error (``3 m nv r r0 s``), and the quantiles' blocks of 256
     test poses times 4 096 directions (8 of them, :mod:`robocal.quantile`)."""
