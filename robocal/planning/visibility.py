@@ -33,9 +33,10 @@ from ..errors import InvalidInput
 from ..robot import Robot
 
 SLACK = 1.0
+"""Value (m or rad) of the margins of a (station, target) pair the refinement does not keep."""
+
 BACKTRACK = 8
 """Halvings of a refused refinement step back towards the start (the last keeps 1/256 of it)."""
-"""Value (m or rad) of the margins of a (station, target) pair the refinement does not keep."""
 
 
 def measured_targets(visible: np.ndarray) -> np.ndarray:
