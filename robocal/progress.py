@@ -33,7 +33,9 @@ What a ``progress`` callable of :func:`robocal.plan_experiments` receives:
 The scenario's loading reports too (:func:`robocal.scenario.load_scenario` with a ``progress``):
 ``("path", 0, K, None)`` when the IK of its K test paths begins, ``("path", k, K)`` after each
 (every callable), and between them work ``node``: the nodes of the running path solved of all
-its nodes (:func:`robocal.ik.follow_path`).
+its nodes (:func:`robocal.ik.follow_path`). Just before, a ``progress`` with an ``expect(stage,
+seconds)`` method (as :class:`StageProgress`) gets the IK's estimate
+(:func:`robocal.planning.budget.check_path_budget`), shown beside the bar.
 
 The counts come from the loops themselves through :func:`tick`, which does nothing unless the
 planner installed a :class:`Reporter` (:func:`reporting`, a context variable of the planner's
@@ -137,6 +139,13 @@ class Reporter:
         if self.takes_work:
             self.progress(stage, done, total, None)
 
+    def expect(self, stage: str, seconds: float) -> None:
+        """The estimated seconds of a stage the caller's bars did not know (the test paths' IK),
+        for a ``progress`` that shows estimates (:meth:`StageProgress.expect`)."""
+        show = getattr(self.progress, "expect", None)
+        if callable(show):
+            show(stage, seconds)
+
     def tick(self, unit: str, done: int, total: int | None = None, upper: bool = False,
              within: str = "") -> None:
         """Work inside the running stage; dropped if the last one was under MIN_INTERVAL ago."""
@@ -176,6 +185,13 @@ def begin(stage: str, done: int, total: int) -> None:
     reporter = _REPORTER.get()
     if reporter is not None:
         reporter.begin(stage, done, total)
+
+
+def expect(stage: str, seconds: float) -> None:
+    """A stage's estimated seconds (:meth:`Reporter.expect`); nothing without a reporter."""
+    reporter = _REPORTER.get()
+    if reporter is not None:
+        reporter.expect(stage, seconds)
 
 
 def boundary(stage: str, done: int, total: int) -> None:
@@ -225,6 +241,11 @@ class StageProgress:
                 self._start(first, 1)
             self._thread = threading.Thread(target=self._beat, daemon=True)
             self._thread.start()
+
+    def expect(self, stage: str, seconds: float) -> None:
+        """Show ``seconds`` as the estimate of ``stage`` (one thread's CPU time, as the others)."""
+        with self._lock:
+            self.estimates[stage] = float(seconds)
 
     def _start(self, stage: str, total: int):
         from tqdm import tqdm
@@ -286,4 +307,4 @@ class StageProgress:
 
 
 __all__ = ["MIN_INTERVAL", "STAGES", "Reporter", "StageProgress", "Work", "begin", "boundary",
-           "reporting", "tick"]
+           "expect", "reporting", "tick"]

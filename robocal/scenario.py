@@ -340,7 +340,7 @@ def paths_tables(raw: dict) -> list:
 def _test_poses(raw: dict, robot: Robot, base_dir: Path):
     from .paths import path_task
     from .planning.budget import check_path_budget
-    from .progress import begin, boundary
+    from .progress import begin, boundary, expect
 
     qs, ws, ps = [], [], []
     explicit = raw.get("test_poses", [])
@@ -360,16 +360,17 @@ def _test_poses(raw: dict, robot: Robot, base_dir: Path):
         ps.append(robot.tool_point_positions(q)[:1])
     paths = paths_tables(raw)
     workpiece = raw.get("workpiece")
-    tasks = []
+    tasks, seconds = [], 0.0
     for k, table in enumerate(paths):  # every path read, its IK estimated before any is solved
         where = "[test_path]" if len(paths) == 1 else f"[[test_path]] {k + 1} of {len(paths)}:"
         try:
             tasks.append(path_task(robot, table, base_dir, workpiece))
-            check_path_budget([(t.nodes, t.rows) for t in tasks], robot.dof,
-                              max(tasks, key=lambda t: t.nodes).fewer)
+            seconds = check_path_budget([(t.nodes, t.rows) for t in tasks], robot.dof,
+                                        max(tasks, key=lambda t: t.nodes).fewer)
         except InvalidInput as err:
             raise ScenarioError(f"{where} {err}") from err
     if tasks:
+        expect("path", seconds)
         begin("path", 0, len(tasks))
     for k, task in enumerate(tasks):
         try:

@@ -167,6 +167,35 @@ def test_the_bar_counts_the_nodes_and_draws_nothing_before(tmp_path, monkeypatch
     assert "pool" not in text
 
 
+def test_the_estimate_is_told_before_the_paths_begin_and_shown_beside_the_bar(tmp_path,
+                                                                              monkeypatch):
+    """A progress with ``expect`` hears the IK's estimate (that of check_path_budget: 2R arm,
+    position rows, the per-node rate) before the path stage begins; the bar shows it."""
+    from robocal.planning import path_costs
+
+    monkeypatch.setattr(progress_module, "MIN_INTERVAL", 0.0)
+    events = []
+
+    class Recorder:
+        def __call__(self, stage, done, total, work=None):
+            events.append(("report", stage, done, total))
+
+        def expect(self, stage, seconds):
+            events.append(("expect", stage, seconds))
+
+    scenario = paper_file(tmp_path, SEGMENT.format(nodes=40))
+    load_scenario(scenario, progress=Recorder())
+    assert events[0] == ("expect", "path", pytest.approx(path_ik_seconds(40, 2, 3), rel=1e-12))
+    assert events[1] == ("report", "path", 0, 1)
+    monkeypatch.setattr(path_costs, "IK_SECONDS_PER_NODE", 0.1)  # 40 nodes: about 4 s
+    out = TtyBuffer()
+    bars = StageProgress(stream=out, first=None)
+    load_scenario(scenario, progress=bars)
+    bars.close()
+    assert bars.estimates["path"] == pytest.approx(4.0, rel=1e-12)
+    assert "of ~4 s est." in out.getvalue()
+
+
 # -- follow_path's kinematics --------------------------------------------------------------------
 @pytest.mark.parametrize("name, rows", [("planar2r", 3), ("kuka_kr270_r2700", 6),
                                         ("kuka_kr270_r2700", 3), ("kuka_kr270_r2700_track", 6)])

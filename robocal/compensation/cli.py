@@ -40,11 +40,11 @@ def _predicted_covariance(folder: Path, nodes: int):
 
 
 def cmd_compensate(args) -> int:
+    from ..cli import _load_scenario
     from ..files import check_output, write_atomic
     from ..program import controller_for, fixed_order, get_format
     from ..program.sequence import build_program
     from ..robot import load_robot
-    from ..scenario import load_scenario
     from .compensate import compensate
     from .table_file import write_compensated_csv
 
@@ -53,7 +53,7 @@ def cmd_compensate(args) -> int:
         raise RobocalError(f"{folder} is not a calibrated robot folder (robocal identify -o DIR)")
     out = check_output(args.output, [args.scenario, folder / "robot.urdf", folder / "robot.toml",
                                      folder / "report.json"], kind="report", option="-o")
-    scenario = load_scenario(args.scenario)
+    scenario = _load_scenario(args.scenario)  # with the test paths' IK bar on a terminal
     pb = scenario.problem
     nominal = pb.model.robot
     calibrated = load_robot(str(folder), tool_frame=nominal.tool_frame)

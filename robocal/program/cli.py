@@ -94,9 +94,9 @@ def _order_of_file(raw: dict, q, robot, conv, where: str) -> OrderResult | None:
 
 def _scenario_inputs(path: str, robot):
     """(home, feasibility callback, what was checked) of a scenario."""
-    from ..scenario import load_scenario
+    from ..cli import _load_scenario  # with the test paths' IK bar on a terminal
 
-    scenario = load_scenario(path)
+    scenario = _load_scenario(path)
     problem = scenario.problem
     problem = problem() if callable(problem) else problem
     home = getattr(scenario, "home", None)
