@@ -8,7 +8,7 @@ exactly the (station, target) pairs the plan's visibility says, each in its stat
 the drawn station frame errors are reproducible from the seed, have the documented sizes and do
 not change what the other sources draw; a one-station problem gives the numbers it gave before
 the stations existed (recorded from commit 3737b61 for a fixed seed) and leaves the station
-source out.
+source out; a plan file without its recorded visibility asks for the scenario.
 """
 
 from __future__ import annotations
@@ -173,12 +173,22 @@ def test_one_station_gives_the_numbers_it_gave_before():
         1.0199496627204359e-04, 9.7863777195472551e-05, 9.0537372331233665e-05], rtol=1e-12)
 
 
-def test_a_multi_station_plan_file_alone_asks_for_the_scenario(two_station, tmp_path):
+def test_a_multi_station_plan_file_without_visibility_asks_for_the_scenario(two_station,
+                                                                           tmp_path):
+    """With ``visible`` the file alone is enough (tests/test_simulation_sight.py); without it
+    (a hand-written plan) the scenario is asked for."""
+    import json
+
     from robocal.errors import ScenarioError
     from robocal.simulation import problem_from_plan
 
     _, plan = two_station
     robocal.write_plan(plan, tmp_path / "two.plan.json")
+    assert isinstance(problem_from_plan(tmp_path / "two.plan.json").model, StationModel)
+    data = json.loads((tmp_path / "two.plan.json").read_text())
+    for e in data["experiments"]:
+        del e["visible"]
+    (tmp_path / "bare.plan.json").write_text(json.dumps(data))
     with pytest.raises(ScenarioError, match="measured from 2 tracker stations: give the "
                                             r"scenario.*--scenario"):
-        problem_from_plan(tmp_path / "two.plan.json")
+        problem_from_plan(tmp_path / "bare.plan.json")

@@ -8,7 +8,8 @@
   :mod:`.stations`: what several tracker stations read (each the targets it sees, in its frame);
   :mod:`.budget`: the work estimated first; :mod:`.dispatch`: here, an executor or Dask.
 - :mod:`.settings`: the ``[simulation]`` table (:class:`SimulationSettings`).
-- :mod:`.plan_problem`: the problem of a plan file; :mod:`.result_file`: ``simulation.json``;
+- :mod:`.plan_problem`: the problem of a plan file (:mod:`.recorded_sight`: the tracker's view
+  it records); :mod:`.result_file`: ``simulation.json``;
   :mod:`.plot`: the PNG; :mod:`.cli`: ``robocal simulate``.
 """
 

@@ -1,7 +1,8 @@
 """``robocal simulate PLAN.json --trials N [--scenario S.toml] [-o DIR] [-j N | --scheduler URL]``.
 
 Virtual calibration of a plan (:func:`robocal.simulate`): the plan file gives the robot, model,
-noise, experiments and test poses (``--scenario`` instead takes them from the scenario, and its
+noise, experiments, test poses and, planned with a tracker, what it sees at each experiment
+(:mod:`.recorded_sight`; ``--scenario`` instead takes them from the scenario, and its
 ``[simulation]`` table the trials, sources and sizes); ``--sources`` picks the error sources
 (default sizes, or the scenario's). Prints predicted against empirical errors; ``-o DIR`` writes
 ``DIR/simulation.json`` (:mod:`.result_file`) and ``DIR/simulation.png`` (:mod:`.plot`).
@@ -63,6 +64,7 @@ def cmd_simulate(args) -> int:
     from .result_file import simulation_table, write_simulation
     from .settings import SimulationSettings
     from .source import get_source
+    from .stations import trial_visibility
     from .virtual import simulate
 
     folder = None
@@ -101,7 +103,8 @@ def cmd_simulate(args) -> int:
         check_output(folder / "simulation.json", [args.plan, args.scenario], kind="plan")
         check_output(folder / "simulation.png", [args.plan, args.scenario], kind="plot")
     budget = simulation_budget(robot_model(problem.model), plan.q, settings.trials,
-                               settings.repeats, len(problem.test_q))
+                               settings.repeats, len(problem.test_q),
+                               trial_visibility(problem, plan.q))
     with trial_executor(args.jobs, args.scheduler) as (executor, workers):
         progress, close = _progress(args.quiet, budget, workers)
         try:

@@ -7,6 +7,10 @@ its own frame (:meth:`~robocal.simulation.truth.TrueRobot.station_frames`), with
 :func:`robocal.identification.simulate_measurements` (``sigma`` m per coordinate, ``sigma_rot``
 rad per rotation-vector component). The table lists experiment x repeat x station x target, the
 station ids ``"1"``, ``"2"``... as a measurement sheet's (:mod:`robocal.identification.sheet`).
+
+One station (any other problem) with a line of sight: a trial measures the targets some station
+sees at each experiment, as the plan (:func:`trial_visibility`; the rows of the others are zero
+in the plan's information matrix), the others are left out of its table.
 """
 
 from __future__ import annotations
@@ -31,13 +35,31 @@ def problem_stations(problem):
 def station_visibility(problem, q) -> np.ndarray:
     """(m, k, t) bool: which station sees which target at each experiment (the problem's
     ``line_of_sight``, as the planner and ``robocal evaluate``; without one every station sees
-    every target)."""
+    every target; k = 1 without a tracker)."""
     model = problem.model
     q = np.atleast_2d(np.asarray(q, dtype=float))
     los = getattr(problem, "line_of_sight", None)
     if los is None:
-        return np.ones((len(q), model.stations, len(model.robot.tool_points)), dtype=bool)
+        stations = getattr(model, "stations", 1)
+        return np.ones((len(q), stations, len(model.robot.tool_points)), dtype=bool)
     return np.asarray(los.check(model.robot, q).visible, dtype=bool)
+
+
+def trial_visibility(problem, q) -> np.ndarray | None:
+    """What a trial of ``problem`` measures at the experiments q (m, n), as the plan:
+
+    * several stations (:func:`problem_stations`): (m, k, t) bool, :func:`station_visibility`;
+    * one station (or a distance measurement) with a line of sight that hides a target at some
+      experiment: (m, 1, t) bool, the targets some station sees (the plan's measured targets,
+      :func:`robocal.planning.visibility.measured_targets`);
+    * None: one station and every target of every experiment measured (no tracker, or one that
+      sees them all): the trial of a plan without a tracker.
+    """
+    visible = station_visibility(problem, q)
+    if problem_stations(problem) is not None:
+        return visible
+    seen = visible.any(axis=1, keepdims=True)
+    return None if seen.all() else seen
 
 
 def station_measurements(truth, q, wrench_world, frames, visible, sigma: float,
@@ -88,4 +110,5 @@ def station_measurements(truth, q, wrench_world, frames, visible, sigma: float,
         rotation_tracker=out["rv"] if kind == "pose" else None, source="simulated")
 
 
-__all__ = ["problem_stations", "station_measurements", "station_visibility"]
+__all__ = ["problem_stations", "station_measurements", "station_visibility",
+           "trial_visibility"]

@@ -21,7 +21,10 @@ With several tracker stations (``stations_xyz``, :mod:`.stations`) the truth car
 of stations 2..k, every target is measured from the stations that see it (``visible``), the
 identification fits every station's frame, and the errors are taken in the first station's frame
 (the true one: world axes at its place; the identified one: ``ident.frames`` of station "1"),
-the registration of step 5 on the first station's points.
+the registration of step 5 on the first station's points. With one station whose line of sight
+hides a target at some experiment (``visible`` (m, 1, t)), that target is left out of the table
+there (its noise is drawn and not used: the other targets read what they read with it), as the
+plan measures.
 """
 
 from __future__ import annotations
@@ -49,7 +52,9 @@ class TrialSetup:
         test_q, test_wrench_world: the test poses, (s, n), (s, 6).
         sigma (m), sigma_rot (rad or None), repeats, seed: the measurement and the draws.
         stations_xyz: (k, 3) tracker station places, m, k >= 2, or None (one station, the world).
-        visible: (m, k, t) bool, which station sees which target at each experiment.
+        visible: (m, k, t) bool, which station sees which target at each experiment; one
+            station: (m, 1, t), the targets measured, or None: every target
+            (:func:`~robocal.simulation.stations.trial_visibility`).
     """
 
     model: object
@@ -108,15 +113,12 @@ def registration(setup: TrialSetup, table) -> pin.SE3:
     nominal = setup.reference.apply(full_values=nominal_full_values(setup.reference))
     reading = nominal.measure(setup.q, setup.wrench_world)
     points = reading[..., :3, 3] if kind == "pose" else reading          # (m, k, 3)
-    measured = np.asarray(table.position_tracker)
-    if setup.stations_xyz is None:
-        points = np.repeat(points, setup.repeats, axis=0).reshape(-1, 3)  # table order
-        fallback = pin.SE3.Identity()
-    else:  # the first station's points
-        first = np.array([s == "1" for s in table.station])
-        e = np.array([int(x) - 1 for x in table.experiment])[first]
-        points, measured = points[e, np.asarray(table.target)[first]], measured[first]
-        fallback = pin.SE3(np.eye(3), -np.asarray(setup.stations_xyz[0], dtype=float))
+    first = np.array([s == "1" for s in table.station], dtype=bool)  # the first station's
+    e = np.array([int(x) - 1 for x in table.experiment], dtype=int)[first]
+    points = points[e, np.asarray(table.target)[first]]  # in table order
+    measured = np.asarray(table.position_tracker)[first]
+    fallback = (pin.SE3.Identity() if setup.stations_xyz is None
+                else pin.SE3(np.eye(3), -np.asarray(setup.stations_xyz[0], dtype=float)))
     try:
         return fit_rigid_transform(points, measured)
     except InvalidInput:
@@ -133,6 +135,9 @@ def run_trial(setup: TrialSetup, trial: int) -> TrialResult:
     if setup.stations_xyz is None:
         table = simulate_measurements(truth, setup.q, setup.wrench_world, setup.sigma, rng,
                                       sigma_rot=setup.sigma_rot, repeats=setup.repeats)
+        if setup.visible is not None:  # the targets the tracker sees
+            e = np.array([int(x) - 1 for x in table.experiment], dtype=int)
+            table = table.subset(np.asarray(setup.visible, dtype=bool)[e, 0, table.target])
     else:
         from .stations import station_measurements
 

@@ -24,7 +24,10 @@ Several tracker stations (a :class:`~robocal.models.stations.StationModel` probl
 on by default; a source with ``min_stations`` above the problem's stations is left out), measures
 each target from the stations that see it (the problem's ``line_of_sight``, as the plan), fits
 every station's frame, and the prediction is the multi-station one (``robocal evaluate``'s: the
-station frame parameters, the visible rows only). One station: unchanged.
+station frame parameters, the visible rows only). One station with a line of sight that hides
+a target at some experiment: the trials leave that target out there and the prediction counts
+only the targets measured, as the plan (:func:`~robocal.simulation.stations.trial_visibility`);
+one station that sees every target, or no tracker: every target of every experiment.
 
 The true robots carry what the error sources draw: with ``link_sag`` or ``joint_periodic``
 (errors no identification model has) the empirical error shows what the model cannot express,
@@ -140,7 +143,7 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
                         else getattr(problem, "quantile", DEFAULT_QUANTILE))
     seed = int(seed if seed is not None else (settings.seed or 0))
     from ..models.stations import robot_model
-    from .stations import problem_stations, station_visibility
+    from .stations import problem_stations, trial_visibility
 
     model = robot_model(problem.model)  # the robot's model; the stations' frames: below
     stations_xyz = problem_stations(problem)
@@ -153,22 +156,19 @@ def simulate(problem, q, wrench_world=None, settings: SimulationSettings | None 
         w = np.zeros_like(w)
     u = float(getattr(problem, "unmodelled_error", 0.0) or 0.0)
     f = float(getattr(problem, "accuracy_floor", 0.0) or 0.0)
-    visible = None
-    if stations_xyz is None:
-        cov, noise_rms, unmodelled_rms = _prediction(model, q, w, problem, u, f,
-                                                     settings.repeats)
-    else:
-        visible = station_visibility(problem, q)
-        if not visible[:, 0].any():
-            raise InvalidInput("tracker station 1 sees no target at these experiments: the "
-                               "errors are taken in its frame")
-        cov, noise_rms, unmodelled_rms = _prediction(problem.model, q, w, problem, u, f,
-                                                     settings.repeats, problem.line_of_sight)
+    visible = trial_visibility(problem, q)  # None: every target of every experiment
+    if visible is not None and not visible[:, 0].any():
+        raise InvalidInput("tracker station 1 sees no target at these experiments: the "
+                           "errors are taken in its frame" if stations > 1 else
+                           "the tracker sees no target at these experiments")
+    cov, noise_rms, unmodelled_rms = _prediction(
+        problem.model, q, w, problem, u, f, settings.repeats,
+        None if visible is None else problem.line_of_sight)
     setup = TrialSetup(model, reference_model(model), sources, q, w, problem.test_q,
                        problem.test_wrench_world, problem.sigma, problem.sigma_rot,
                        settings.repeats, seed, stations_xyz, visible)
     n = settings.trials
-    budget = simulation_budget(model, q, n, settings.repeats, len(problem.test_q))
+    budget = simulation_budget(model, q, n, settings.repeats, len(problem.test_q), visible)
     size = chunk_size(budget, executor_workers(executor))
     chunks = [list(range(a, min(n, a + size))) for a in range(0, n, size)]
     report = progress or (lambda *a: None)
@@ -206,8 +206,8 @@ def _prediction(model, q, w, problem, u: float, f: float, repeats: int, line_of_
     express (the same at every repeat of a pose): the plan is evaluated with
     ``sigma / sqrt(repeats)`` and the same ``unmodelled_error`` and ``accuracy_floor``. Without
     either (u = f = 0) this is the classic covariance divided by ``repeats``, computed as
-    before (the same bytes). ``line_of_sight`` (several stations): the rows no station sees are
-    not measured (:func:`robocal.evaluate`).
+    before (the same bytes). ``line_of_sight`` (several stations, or one that hides a target):
+    the rows no station sees are not measured (:func:`robocal.evaluate`).
     """
     from ..evaluation import evaluate
 
