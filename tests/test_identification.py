@@ -272,6 +272,21 @@ def test_refusals(kuka):
         identify(pose, poses, SIGMA)
 
 
+
+def test_too_few_points_for_the_tracker_frame_say_how_many_are_needed():
+    """Two experiments of one tool point give two points: the tracker's frame cannot be fitted,
+    and the refusal says the station must measure at least three."""
+    robot = robocal.load_robot("planar2r")
+    model = build_model(robot, "elastostatic", force=100.0)
+    rng = np.random.default_rng(0)
+    q = robot.random_configurations(2, rng)
+    w = np.zeros((2, 6))
+    w[:, 0] = 100.0
+    table = simulate_measurements(model.apply(np.zeros(len(model.parameters))), q, w, 1e-4, rng)
+    with pytest.raises(IdentificationError, match=r"tracker station 1 .* got 2; it must measure "
+                                                  r"at least 3"):
+        identify(model, table, 1e-4)
+
 # -- the calibrated model --------------------------------------------------------------------
 def _chain_fk(full, robot, q):
     data = full.createData()

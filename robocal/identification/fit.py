@@ -49,7 +49,12 @@ def initial_frames(model, table, v0) -> tuple[pin.SE3, ...]:
         try:
             frames.append(fit_rigid_transform(table.position_tracker[mask], world[mask]))
         except InvalidInput as err:
-            raise IdentificationError(f"tracker station {s}: {err}") from err
+            few = np.count_nonzero(mask) < 3
+            raise IdentificationError(
+                f"the frame of tracker station {s} in the robot base is fitted to the targets it "
+                f"measured: {err}" + ("; it must measure at least 3 (experiments x tool points; a "
+                                      "plan of 1 or 2 experiments needs 3 or 2 tool points)"
+                                      if few else "")) from err
     return tuple(frames)
 
 
