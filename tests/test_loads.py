@@ -168,3 +168,15 @@ def test_hung_weights_checks():
     w = HungWeights((5.0, 10.0), (0.0, 0.0, 0.1))
     wrench = w.wrench_world(np.repeat(np.eye(3)[None], 3, axis=0), [10.0, 0.0, 5.0])
     assert w.hung_masses(wrench).tolist() == [10.0, 0.0, 5.0]
+
+
+def test_weights_that_load_no_joint_are_refused_with_what_to_do():
+    """The planar 2R arm's joints are vertical: hung weights (along -z) load neither, so its
+    elasto-static model identifies nothing; the refusal names the parameters and the free
+    force instead of failing later on an empty model."""
+    robot = robocal.load_robot("planar2r")
+    weights = HungWeights((5.0, 10.0), (0.0, 0.0, 0.05), tuple(robot.tool_points[0]))
+    with pytest.raises(InvalidInput, match=r"identifies no parameter \(joint1.k structurally "
+                                           r".*loads = \"force\""):
+        build_model(robot, "elastostatic", force=weights.largest_force, loads=weights)
+    assert build_model(robot, "elastostatic", force=100.0).parameter_names  # a free force does

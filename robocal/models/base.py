@@ -102,6 +102,20 @@ class IdentificationModel(ABC):
             if self.measurement.invariance_note:
                 self._explain_drops(dev)
         self._kept = np.array(self.base.kept, dtype=int)
+        if not len(self._kept):
+            self._refuse_empty()
+
+    def _refuse_empty(self) -> None:
+        """No parameter is identifiable: say why, and what would load or move them."""
+        why = "; ".join(f"{d.name} {d.reason}" for d in self.base.dropped[:3])
+        more = len(self.base.dropped) - 3
+        hint = ("hung weights pull along gravity (-z in the world) and load no joint whose axis "
+                "is vertical: apply a free force (loads = \"force\") or use another model"
+                if getattr(self.loads, "kind", None) == "weights" else
+                "check the model, the measurement and the loads the experiments can apply")
+        raise InvalidInput(f"the {self.kind} model of {self.robot.name!r} identifies no parameter "
+                           f"({why}{f'; and {more} more' if more > 0 else ''}): nothing can be "
+                           f"calibrated; {hint}")
 
     def _explain_drops(self, dev: np.ndarray) -> None:
         """Add the measurement's note to the drops a position measurement would not make.
