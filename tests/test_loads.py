@@ -180,3 +180,27 @@ def test_weights_that_load_no_joint_are_refused_with_what_to_do():
                                            r".*loads = \"force\""):
         build_model(robot, "elastostatic", force=weights.largest_force, loads=weights)
     assert build_model(robot, "elastostatic", force=100.0).parameter_names  # a free force does
+
+
+@pytest.mark.parametrize("gravity, weights", [(False, True), (True, False), (True, True)])
+def test_a_plan_file_alone_rebuilds_the_scenarios_model(gravity, weights):
+    """``robocal simulate PLAN.json`` without the scenario: the model rebuilt from the file
+    keeps the arm's weight (``gravity``) and the hung weights (``loads``), so its prediction is
+    the scenario's, not that of a free force without gravity."""
+    from robocal.evaluation import evaluate
+    from robocal.simulation.plan_problem import problem_from_plan
+
+    raw = _raw()
+    raw["robot"]["gravity"] = gravity
+    if not weights:
+        raw["calibration"]["loads"] = "force"
+        del raw["calibration"]["masses"], raw["calibration"]["load_com"]
+    scenario = scenario_from_dict(raw, Path("."))
+    plan = robocal.plan_experiments(scenario.problem, scenario.options)
+    rebuilt = problem_from_plan(robocal.read_plan(plan_to_dict(plan)))
+    a, b = scenario.problem, rebuilt
+    assert b.model.parameter_names == a.model.parameter_names and b.model.gravity is gravity
+    assert (b.model.loads is None) is (not weights)
+    ea, eb = (evaluate(pb.model, plan.q, plan.wrench_world, pb.test_q, pb.test_wrench_world,
+                       pb.sigma) for pb in (a, b))
+    np.testing.assert_allclose(eb.rms_error, ea.rms_error, rtol=1e-12)

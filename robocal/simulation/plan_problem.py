@@ -2,10 +2,10 @@
 
 A plan file holds what a virtual calibration needs: the robot (source, tool frame, tool points),
 the model and measurement (pivot), noise, the seed and force of the identifiability pool, the
-experiments and the test poses with their wrenches, ``unmodelled_error`` and ``accuracy_floor``
-(0 in files written before those keys). :func:`problem_from_plan` rebuilds the
-:class:`~robocal.Problem` from them; with the scenario instead, use ``scenario.problem``. A plan
-planned with a tracker records its stations and what each sees at every experiment: the
+experiments and the test poses with their wrenches, ``gravity`` and the hung weights
+(``loads``), ``unmodelled_error`` and ``accuracy_floor`` (0 in files written before those keys).
+:func:`problem_from_plan` rebuilds the :class:`~robocal.Problem` from them; with the scenario
+instead, use ``scenario.problem``. A plan planned with a tracker records its stations and what each sees at every experiment: the
 problem's line of sight is that record (:mod:`.recorded_sight`), so the prediction and the
 simulated measurements leave out what the plan does not measure (:mod:`.stations`), with one
 station or several, as with the scenario. A file with a tracker but without that record
@@ -43,7 +43,15 @@ def problem_from_plan(plan):
     name = plan.measurement or "position"
     measurement = get_measurement(name, **({"pivot_world": plan.pivot_world}
                                            if name == "distance" else {}))
-    model = build_model(robot, plan.model_kind, measurement, plan.seed or 0, plan.force_max)
+    loads = None
+    if plan.loads is not None:  # hung weights: the model's pool draws them, as the scenario's
+        from ..loads import HungWeights
+
+        loads = HungWeights(tuple(plan.loads["masses"]), tuple(plan.loads["load_com"]),
+                            tuple(robot.tool_points[0]))
+    force = plan.force_max if loads is None else loads.largest_force
+    model = build_model(robot, plan.model_kind, measurement, plan.seed or 0, force,
+                        bool(plan.gravity), loads)
     model = station_model(model, sight)  # several stations: their frames, as the scenario's
     if plan.parameters is not None and tuple(plan.parameters) != tuple(model.parameter_names):
         raise ScenarioError(f"{plan.where}: the rebuilt {plan.model_kind} model identifies other "
