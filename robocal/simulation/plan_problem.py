@@ -2,14 +2,14 @@
 
 A plan file holds what a virtual calibration needs: the robot (source, tool frame, tool points),
 the model and measurement (pivot), noise, the seed and force of the identifiability pool, the
-experiments and the test poses with their wrenches, ``gravity`` and the hung weights
-(``loads``), ``unmodelled_error`` and ``accuracy_floor`` (0 in files written before those keys).
+experiments and the test poses with their wrenches, ``gravity`` and the hung weights (``loads``),
+``unmodelled_error`` and ``accuracy_floor`` (0 in files written before those keys).
 :func:`problem_from_plan` rebuilds the :class:`~robocal.Problem` from them; with the scenario
-instead, use ``scenario.problem``. A plan planned with a tracker records its stations and what each sees at every experiment: the
-problem's line of sight is that record (:mod:`.recorded_sight`), so the prediction and the
-simulated measurements leave out what the plan does not measure (:mod:`.stations`), with one
-station or several, as with the scenario. A file with a tracker but without that record
-(written by hand) needs the scenario.
+instead, use ``scenario.problem``. A plan planned with a tracker records its stations and what each
+sees at every experiment: the problem's line of sight is that record (:mod:`.recorded_sight`), so
+the prediction and the simulated measurements leave out what the plan does not measure
+(:mod:`.stations`), with one station or several, as with the scenario. A file with a tracker but
+without that record (written by hand) needs the scenario.
 """
 
 from __future__ import annotations
