@@ -11,8 +11,9 @@
 * tool frame errors ``e(q_command, oMt)``: the frame the tracker sees instead of the true one.
 
 The joints of the true robot sit at ``q = q_command + sum e(q_command) + dq`` with the deflection
-``dq = K (J_load(q)^T W + sum tau(robot, q))`` solved by fixed-point iteration (K the true
-compliances, W the wrench at the working point, N and N·m, world axes). World = the robot's
+``dq = K (J_load(q)^T W - g(q) + sum tau(robot, q))`` solved by fixed-point iteration (K the true
+compliances, W the wrench at the working point, N and N·m, world axes; ``g`` the true arm's
+generalized gravity, only when the model's ``gravity`` is on, as the identification assumes). World = the robot's
 nominal base frame; the tracker's frame is the world (simulations place no unknown tracker). With
 several stations (:meth:`TrueRobot.station_frames`) the first stands at its ``[[tracker]]`` place
 ``c_1`` with world axes, station s at ``(I, c_s) exp6(xi_s)`` (``station_errors``).
@@ -81,10 +82,13 @@ class TrueRobot:
         for e in self.joint_errors:
             q0 = q0 + e(np.asarray(q_command, dtype=float))
         w = np.zeros(6) if wrench_world is None else np.asarray(wrench_world, dtype=float)
-        extra = None
-        if self.joint_torques:
+        extra, gravity = None, self.applied.gravity  # the arm's weight, with the model's gravity
+        if self.joint_torques or gravity is not None:
             def extra(q):
-                return sum((load(robot, q) for load in self.joint_torques), np.zeros(robot.dof))
+                tau = np.zeros(robot.dof) if gravity is None else gravity.load_one(q)
+                for load in self.joint_torques:
+                    tau = tau + load(robot, q)
+                return tau
         return q0 + joint_deflection(robot, q0, w, extra, what="the true robot's joint deflection")
 
     def _frames(self, qs, ws):
