@@ -13,10 +13,11 @@
 The joints of the true robot sit at ``q = q_command + sum e(q_command) + dq`` with the deflection
 ``dq = K (J_load(q)^T W - g(q) + sum tau(robot, q))`` solved by fixed-point iteration (K the true
 compliances, W the wrench at the working point, N and N·m, world axes; ``g`` the true arm's
-generalized gravity, only when the model's ``gravity`` is on, as the identification assumes). World = the robot's
-nominal base frame; the tracker's frame is the world (simulations place no unknown tracker). With
-several stations (:meth:`TrueRobot.station_frames`) the first stands at its ``[[tracker]]`` place
-``c_1`` with world axes, station s at ``(I, c_s) exp6(xi_s)`` (``station_errors``).
+generalized gravity, only when the model's ``gravity`` is on, as the identification assumes). World
+= the robot's nominal base frame; the tracker's frame is the world (simulations place no unknown
+tracker). With several stations (:meth:`TrueRobot.station_frames`) the first stands at its
+``[[tracker]]`` place ``c_1`` with world axes, station s at ``(I, c_s) exp6(xi_s)``
+(``station_errors``).
 """
 
 from __future__ import annotations
