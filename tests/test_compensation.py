@@ -85,7 +85,7 @@ def test_compensate_refuses(scenario):
         compensate(pb.model.robot, pb.model.robot, pb.test_q[:1], None, far[:1])
 
 
-def test_cli_compensate(scenario, tmp_path):
+def test_cli_compensate(scenario, tmp_path, monkeypatch):
     from robocal.cli import main
     from robocal.identification.cli import write_identification
 
@@ -114,3 +114,29 @@ def test_cli_compensate(scenario, tmp_path):
     assert main(["compensate", str(folder), scen, "-o", str(krl), "--format", "krl"]) == 0
     assert "PTP" in krl.read_text()
     assert main(["compensate", str(tmp_path / "missing"), scen, "-o", str(out)]) == 2
+    # a folder named relative to the current one, without a separator, is still the folder
+    monkeypatch.chdir(tmp_path)
+    assert main(["compensate", "calibrated", scen, "-o", "relative.csv"]) == 0
+    np.testing.assert_array_equal(read_compensated_csv(tmp_path / "relative.csv")["joint_a1"],
+                                  cols["joint_a1"])
+
+
+def test_a_calibration_with_gravity_compensates_the_weight_too(scenario):
+    """``gravity = true``: the true robot sags under its weight as well as under the drilling
+    wrench; with ``gravity`` the commands put its working point on the targets, without it they
+    miss by that sag."""
+    from robocal.models import build_model
+
+    pb = scenario.problem
+    model = build_model(pb.model.robot, "combined", "position", 0, 1000.0, gravity=True)
+    truth = draw_truth(reference_model(model), default_sources(), seed=0, trial=3)
+    with_weight = compensate(truth.robot, pb.model.robot, pb.test_q, pb.test_wrench_world,
+                             gravity=True)
+    reached = truth.working_point(with_weight.q_command, pb.test_wrench_world)
+    np.testing.assert_allclose(reached, pb.test_position_world, atol=1e-9)
+    without = compensate(truth.robot, pb.model.robot, pb.test_q, pb.test_wrench_world)
+    missed = truth.working_point(without.q_command, pb.test_wrench_world)
+    assert np.linalg.norm(missed - pb.test_position_world, axis=1).min() > 0.05e-3
+    # the drilling thrust pushes the tool up and the weight pulls it down: the deflection
+    # anticipated differs by the sag (here it mostly cancels the thrust's)
+    assert np.abs(with_weight.deflection - without.deflection).max() > 0.05e-3

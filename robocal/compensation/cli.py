@@ -56,15 +56,17 @@ def cmd_compensate(args) -> int:
     scenario = _load_scenario(args.scenario)  # with the test paths' IK bar on a terminal
     pb = scenario.problem
     nominal = pb.model.robot
-    calibrated = load_robot(str(folder), tool_frame=nominal.tool_frame)
+    calibrated = load_robot(folder, tool_frame=nominal.tool_frame)  # a Path: "cal" is no robot name
     cov, note = _predicted_covariance(folder, len(pb.test_q))
     result = compensate(calibrated, nominal, pb.test_q, pb.test_wrench_world,
                         pb.test_position_world, predicted_covariance=cov,
-                        quantile=getattr(pb, "quantile", 0.95))
+                        quantile=getattr(pb, "quantile", 0.95),
+                        gravity=bool(getattr(pb.model, "gravity", False)))
     comments = [f"robocal compensate {folder} {args.scenario}: {len(result.q_command)} nodes, "
                 f"robot {nominal.name}",
                 "targets in the robot base (world) frame; commands for the nominal controller "
-                "model, geometric and compliance errors compensated"]
+                "model, geometric and compliance errors compensated"
+                + (" (and the sag under the arm's weight)" if pb.model.gravity else "")]
     if args.format == TABLE:
         write_compensated_csv(result, out, nominal.joint_names, comments)
     else:

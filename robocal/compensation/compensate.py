@@ -1,14 +1,15 @@
 """Compensation of a machining path: joint commands that put the calibrated robot on the targets.
 
 For every node of the path (a target position of the working point, m, world = the robot's base
-frame; a target orientation of the tool frame; the machining wrench there, N and N·m, world axes
-at the working point) :func:`compensate` solves for the joint command ``q`` such that the
-*calibrated* robot (identified placements, tool points and compliances), deflected under the
-node's wrench, ``q + dq`` with ``dq = K J(q + dq)^T W`` (fixed-point iteration), has its working
-point on the target and its tool frame in the target orientation (position only for arms with
-fewer than 6 joints). Gauss-Newton steps with the calibrated robot's frame Jacobian at the
-deflected configuration, damped least squares (minimal change for redundant arms), from the
-nominal solution, until the residual is below ``TOL`` m (and rad).
+frame; a target orientation of the tool frame; the machining wrench there, N and N·m, world axes at
+the working point) :func:`compensate` solves for the joint command ``q`` such that the *calibrated*
+robot (identified placements, tool points and compliances), deflected under the node's wrench,
+``q + dq`` with ``dq = K J(q + dq)^T W`` (fixed-point iteration; ``- K g(q + dq)`` too, the arm's
+own weight, for a calibration whose model had ``gravity`` on: its compliances were identified with that
+sag apart), has its working point on the target and its tool frame in the target orientation
+(position only for arms with fewer than 6 joints). Gauss-Newton steps with the calibrated robot's
+frame Jacobian at the deflected configuration, damped least squares (minimal change for redundant
+arms), from the nominal solution, until the residual is below ``TOL`` m (and rad).
 
 The command is what the controller receives: a joint command for its nominal model. To program
 Cartesian targets instead, use ``corrected_position_world``: where the *nominal* model puts the
@@ -50,7 +51,8 @@ class CompensatedPath:
         wrench_world: (s, 6) N, N·m.
         corrected_position_world: (s, 3) m: the nominal model's working point at the command.
         correction: (s,) m, |corrected - target|: how far the command moves the point.
-        deflection: (s,) m: the calibrated robot's deflection under the wrench at the command.
+        deflection: (s,) m: the calibrated robot's deflection under the wrench at the command
+            (and under its weight with ``gravity``).
         residual: (s,) m: the calibrated robot's remaining distance to the target (solver).
         uncompensated_error: (s,) m: where the calibrated robot would be with the nominal command.
         predicted_rms_error, predicted_quantile_error: (s,) m, the calibration's predicted
@@ -72,12 +74,15 @@ class CompensatedPath:
     quantile: float = 0.95
 
 
-def deflection(robot, q, wrench_world) -> np.ndarray:
-    """Joint deflection ``dq = K J_load(q + dq)^T W`` of ``robot`` (its ``nominal_compliance``:
-    for a calibrated robot the identified ones), rad or m."""
+def deflection(robot, q, wrench_world, gravity=None) -> np.ndarray:
+    """Joint deflection ``dq = K (J_load(q + dq)^T W - g(q + dq))`` of ``robot`` (its
+    ``nominal_compliance``: for a calibrated robot the identified ones), rad or m; the weight's
+    term ``g`` only with ``gravity`` (:class:`~robocal.models.gravity.GravityTorques` of it)."""
     from ..models.applied import joint_deflection
 
-    return joint_deflection(robot, q, wrench_world, what="the deflection under the wrench")
+    return joint_deflection(robot, q, wrench_world,
+                            None if gravity is None else gravity.load_one,
+                            what="the deflection under the wrench")
 
 
 def _pose(robot, data, q):
@@ -87,11 +92,11 @@ def _pose(robot, data, q):
     return positions[0], data.oMf[robot.tool_frame_id].rotation.copy(), J[0]
 
 
-def _node(robot, q0, p_target, R_target, w, orientation: bool):
+def _node(robot, q0, p_target, R_target, w, orientation: bool, gravity=None):
     data = robot.model.createData()
     q = np.array(q0, dtype=float)
     for _ in range(MAX_ITERATIONS):
-        dq = deflection(robot, q, w)
+        dq = deflection(robot, q, w, gravity)
         p, R, J = _pose(robot, data, q + dq)
         err = np.concatenate([p_target - p, pin.log3(R_target @ R.T)]) if orientation \
             else p_target - p
@@ -100,14 +105,14 @@ def _node(robot, q0, p_target, R_target, w, orientation: bool):
         A = J if orientation else J[:3]
         step = A.T @ np.linalg.solve(A @ A.T + DAMPING * np.eye(len(A)), err)
         q = q + step
-    p = _pose(robot, data, q + deflection(robot, q, w))[0]
+    p = _pose(robot, data, q + deflection(robot, q, w, gravity))[0]
     raise CompensationFailed(f"the compensated command did not converge (residual "
                              f"{np.linalg.norm(p_target - p) * 1e3:.3g} mm)")
 
 
 def compensate(calibrated, nominal, q_nominal, wrench_world=None, target_position_world=None,
                target_rotation_world=None, predicted_covariance=None,
-               quantile: float = 0.95) -> CompensatedPath:
+               quantile: float = 0.95, gravity: bool = False) -> CompensatedPath:
     """Compensated joint commands of a path (see the module docstring).
 
     Args:
@@ -120,6 +125,8 @@ def compensate(calibrated, nominal, q_nominal, wrench_world=None, target_positio
         predicted_covariance: (s, 3, 3) m^2, the calibration's predicted error covariance at the
             nodes (``report.json``'s ``predicted.covariance``), or None.
         quantile: level of ``predicted_quantile_error``.
+        gravity: the calibration's model had ``gravity`` on: the calibrated robot also sags
+            under its own weight (from its URDF's link inertias), and the commands anticipate it.
 
     Raises:
         InvalidInput: mismatched robots or shapes; CompensationFailed: a node does not converge
@@ -142,11 +149,17 @@ def compensate(calibrated, nominal, q_nominal, wrench_world=None, target_positio
     R_t = (np.array([R for _, R in nominal_pose]) if target_rotation_world is None
            else np.asarray(target_rotation_world, float).reshape(s, 3, 3))
     orientation = calibrated.dof >= 6
+    weight = None
+    if gravity:
+        from ..models.gravity import GravityTorques, check_inertias
+
+        check_inertias(calibrated)
+        weight = GravityTorques.of(calibrated)
     out_q, residual, defl, corrected, unc = [], [], [], [], []
     cdata = calibrated.model.createData()
     for k in range(s):
         try:
-            q, res, dq = _node(calibrated, qn[k], p_t[k], R_t[k], w[k], orientation)
+            q, res, dq = _node(calibrated, qn[k], p_t[k], R_t[k], w[k], orientation, weight)
         except (CompensationFailed, np.linalg.LinAlgError) as err:
             raise CompensationFailed(f"node {k} (target {np.round(p_t[k], 4).tolist()} m): {err}"
                                      ) from err
@@ -158,7 +171,8 @@ def compensate(calibrated, nominal, q_nominal, wrench_world=None, target_positio
         defl.append(float(np.linalg.norm(p_loaded - p_rigid)))
         corrected.append(_pose(nominal, data, q)[0])
         unc.append(float(np.linalg.norm(
-            _pose(calibrated, cdata, qn[k] + deflection(calibrated, qn[k], w[k]))[0] - p_t[k])))
+            _pose(calibrated, cdata, qn[k] + deflection(calibrated, qn[k], w[k], weight))[0]
+            - p_t[k])))
     corrected = np.array(corrected)
     rms = q_err = None
     if predicted_covariance is not None:
