@@ -13,10 +13,10 @@ from robocal.simulation import SimulationSettings
 from robocal.simulation.truth import draw_truth, nominal_full_values, reference_model
 
 
-@pytest.fixture(scope="module")
-def setup():
+@pytest.fixture(scope="module", params=["combined", "elastostatic"])
+def setup(request):
     robot = robocal.load_robot("kuka_kr270_r2700")
-    model = build_model(robot, "combined", "position", 0, 1000.0, gravity=True)
+    model = build_model(robot, request.param, "position", 0, 1000.0, gravity=True)
     rng = np.random.default_rng(3)
     q = robot.random_configurations(20, rng)
     f = rng.normal(size=(20, 3))
@@ -42,11 +42,14 @@ def test_a_truth_without_errors_reads_what_the_nominal_model_with_gravity_reads(
 
 
 def test_a_drawn_truth_is_identified_down_to_the_noise(setup):
-    """The default error sources drawn on the sagging arm: the fit's residuals are the tracker's
-    noise (ratio near 1; 9 when the truth ignored the weight)."""
+    """The default error sources (the compliances only for the elasto-static model, which takes
+    the geometry as known) drawn on the sagging arm: the fit's residuals are the tracker's noise
+    (ratio near 1; 9 when the truth ignored the weight)."""
     model, q, w = setup
     ref = reference_model(model)
-    truth = draw_truth(ref, SimulationSettings().sources, seed=1, trial=0)
+    sources = [s for s in SimulationSettings().sources  # those the model can express
+               if model.kind == "combined" or s.name == "compliance"]
+    truth = draw_truth(ref, sources, seed=1, trial=0)
     table = simulate_measurements(truth, q, w, 3e-5, np.random.default_rng(0))
     ident = identify(model, table, 3e-5, cross_validate=False)
     assert 0.8 < ident.noise_ratio < 1.2

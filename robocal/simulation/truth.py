@@ -130,10 +130,12 @@ def _commands(qs, wrench_world, dof):
 
 def reference_model(model: IdentificationModel) -> IdentificationModel:
     """The complete (combined) model of ``model``'s robot and measurement: the parameter set a
-    true robot's errors are drawn in."""
+    true robot's errors are drawn in; with ``model``'s gravity (the true arm sags under its weight
+    when the model says so) and loads."""
     if model.kind == "combined":
         return model
-    return CombinedModel(model.robot, model.measurement, model.seed, model.force)
+    return CombinedModel(model.robot, model.measurement, model.seed, model.force,
+                         model.gravity, model.loads)
 
 
 def nominal_full_values(reference: IdentificationModel) -> np.ndarray:
