@@ -184,3 +184,20 @@ def test_compliances_identified_from_the_arms_weight_alone():
                     for n in model.parameter_names])
     assert np.all(np.abs(ident.values - true) < 4 * std)
     assert std[0] < 0.01 * true[0] and std[1] < 0.1 * true[1]  # the shoulder and elbow: well
+
+
+def test_gravity_in_a_geometric_model_is_said_to_do_nothing(kr270):
+    """A geometric model has no compliances to carry the weight: gravity = true is reported as
+    having no effect (not silently kept), and not for the combined model, which models it."""
+    from robocal.planning.problem import Problem
+    from robocal.planning.unmodelled import unmodelled_effects
+
+    q = kr270.random_configurations(2, np.random.default_rng(0))
+    names = {}
+    for kind in ("geometric", "combined"):
+        for gravity in (False, True):
+            model = build_model(kr270, kind, gravity=gravity)
+            problem = Problem(model, 3e-5, q, np.zeros((2, 6)))
+            names[kind, gravity] = [e.name for e in unmodelled_effects(problem)]
+    assert "gravity" in names["geometric", True]
+    assert all("gravity" not in names[k] for k in names if k != ("geometric", True))

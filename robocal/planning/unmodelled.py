@@ -23,7 +23,8 @@ class UnmodelledEffect:
     """An effect present at the test poses that the model does not express.
 
     Attributes:
-        name: ``"deflection"`` (geometric model under wrenches) or ``"geometry"``
+        name: ``"deflection"`` (geometric model under wrenches), ``"gravity"`` (geometric model
+            with ``gravity`` on: it has no compliances to carry the weight) or ``"geometry"``
             (elasto-static model).
         message: one sentence for people, with the size and what to do.
         per_test_pose: the nominal size of the effect at each test pose, m, or None.
@@ -78,6 +79,12 @@ def unmodelled_effects(problem) -> tuple[UnmodelledEffect, ...]:
                    f"of the predicted error; use model = \"combined\" to identify and compensate "
                    f"it")
         out.append(UnmodelledEffect("deflection", msg, d))
+    if getattr(model, "gravity", False) and model.kind == "geometric":
+        out.append(UnmodelledEffect(
+            "gravity", "gravity = true does nothing in the geometric model (it has no "
+            "compliances): the sag under the arm's weight is not in the prediction, and the fit "
+            "absorbs only what of it the geometric parameters can express; use model = "
+            "\"combined\" to model it"))
     if model.kind == "elastostatic":
         out.append(UnmodelledEffect(
             "geometry", "the elasto-static model assumes the geometry known: joint placement "
