@@ -6,8 +6,9 @@
 A "true" robot is drawn around the scenario's nominal one (joint placement errors ~1 mm / 1 mrad,
 compliances off by 20 %, :func:`robocal.identification.simulate.perturbed_values`), placed in front
 of a tracker whose frame is unknown to robocal, and measured at the plan's experiments with the
-scenario's noise sigma. ``--truth`` writes the true values and tracker frame to JSON. Until
-``robocal simulate`` exists this script is the README's walk-through step.
+scenario's noise sigma; a plan with hung weights gets the ``mass`` column. ``--truth`` writes
+the true values and tracker frame to JSON. Until ``robocal simulate`` exists this script is the
+README's walk-through step.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import pinocchio as pin
 
 import robocal
 from robocal.identification import write_measurements
+from robocal.identification.sheet import with_masses
 from robocal.identification.simulate import perturbed_values, simulate_measurements
 
 
@@ -42,6 +44,7 @@ def main(argv=None) -> int:
     tracker = pin.SE3(pin.rpy.rpyToMatrix(0.01, -0.02, 2.5), np.array([3.0, -1.5, 0.4]))
     table = simulate_measurements(applied, plan.q, plan.wrench_world, pb.sigma, rng, tracker,
                                   pb.sigma_rot, repeats=args.repeats)
+    table = with_masses(table, plan.mass)
     write_measurements(table, args.output, scenario.robot.joint_kinds, comments=(
         f"simulated by scripts/simulate_measurements.py --seed {args.seed}: {args.plan}, "
         f"sigma = {pb.sigma:g} m",))

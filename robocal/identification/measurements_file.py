@@ -11,6 +11,10 @@ other line is the header, required; columns in any order)::
     <joint names>     one column per chain joint, named as in the URDF: rad (revolute) or m
                       (prismatic)
     fx fy fz mx my mz optional (missing: 0): N and N·m, world-aligned axes at the working point
+    mass              optional (hung weights, written by the sheet of such a plan): the mass
+                      hung at the tool, kg, 0 for an unloaded line; the line's force fx, fy, fz
+                      must then be its weight [0, 0, -mass G] (G = 9.80665 m/s², world z up;
+                      within 1e-6 of m G, or 1e-9 N for 0), else the line is refused
     target            tool-point index (0 is the working point)
     x y z             m, the target in the tracker's own frame (position and pose measurement)
     rx ry rz          rad, rotation vector of the target frame in the tracker frame (pose)
@@ -19,11 +23,12 @@ other line is the header, required; columns in any order)::
 
 A unit suffix in the header changes the unit of a column: ``x_mm``, ``distance_mm``, ``q1_deg``
 (revolute joints and rx, ry, rz: ``_rad`` or ``_deg``; lengths and prismatic joints: ``_m`` or
-``_mm``; forces ``_N`` or ``_kN``; moments ``_Nm`` or ``_kNm``). A line whose measurement cells are
-all empty is a target that was not seen and is skipped (the sheet written by :mod:`.sheet` has
-such lines until the operator fills them in). Anything else (an unknown column or unit, a text
-where a number belongs, a NaN, a joint outside its limits, a half-filled line) is refused with the
-line number. Inside, everything is SI (m, rad, N, N·m).
+``_mm``; forces ``_N`` or ``_kN``; moments ``_Nm`` or ``_kNm``; the mass ``_kg``). A line whose
+measurement cells are all empty is a target that was not seen and is skipped (the sheet written
+by :mod:`.sheet` has such lines until the operator fills them in). Anything else (an unknown
+column or unit, a text where a number belongs, a NaN, a joint outside its limits, a half-filled
+line, a mass below 0 or whose weight is not the line's force) is refused with the line number.
+Inside, everything is SI (m, rad, N, N·m, kg).
 """
 
 from __future__ import annotations
@@ -35,8 +40,10 @@ from pathlib import Path
 import numpy as np
 
 from ..files import data_lines
+from ..models.gravity import G
 from .table import (
     DISTANCE_COLUMN,
+    MASS_COLUMN,
     POSITION_COLUMNS,
     ROTATION_COLUMNS,
     UNITS,
@@ -49,6 +56,10 @@ from .table import (
 LIMIT_TOLERANCE = 1e-6
 """Joint values this far (rad or m) outside the limits are accepted (controller round-off)."""
 
+WEIGHT_TOLERANCE = 1e-6
+"""A line's force may differ from the weight of its mass by this fraction of m G (1e-9 N for an
+unloaded line)."""
+
 
 def _quantities(joint_names, joint_kinds) -> dict[str, str]:
     """Physical quantity of every numeric column (for the unit suffixes)."""
@@ -58,6 +69,7 @@ def _quantities(joint_names, joint_kinds) -> dict[str, str]:
     out.update({c: "angle" for c in ROTATION_COLUMNS})
     out.update({c: "force" for c in WRENCH_COLUMNS[:3]})
     out.update({c: "moment" for c in WRENCH_COLUMNS[3:]})
+    out[MASS_COLUMN] = "mass"
     return out
 
 
@@ -85,7 +97,8 @@ def _parse_header(cells, joint_names, joint_kinds, where: str) -> list[tuple[str
                     f"(or {key}: SI)")
             out.append((key, units[unit]))
             continue
-        valid = ["experiment", "repeat", "station", *joint_names, *WRENCH_COLUMNS, "target",
+        valid = ["experiment", "repeat", "station", *joint_names, *WRENCH_COLUMNS, MASS_COLUMN,
+                 "target",
                  *POSITION_COLUMNS, *ROTATION_COLUMNS, DISTANCE_COLUMN, "note"]
         raise MeasurementFileError(
             f"{where}: unknown column {name!r}; valid columns: {', '.join(valid)} (joint columns "
@@ -161,7 +174,7 @@ def parse_measurements(text: str, robot, kind: str | None = None,
     measured = measured_columns(found)
     n_points = len(robot.tool_points)
     out: dict[str, list] = {k: [] for k in ("experiment", "repeat", "station", "q", "w", "target",
-                                            "meas", "line")}
+                                            "meas", "line", "mass")}
     counts: dict[tuple, int] = {}
     for n, line in lines[1:]:
         where = f"{source}, line {n}"
@@ -196,6 +209,8 @@ def parse_measurements(text: str, robot, kind: str | None = None,
                 f"[{robot.lower[j]:.6g}, {robot.upper[j]:.6g}] (rad or m; a unit suffix such as "
                 f"{robot.joint_names[j]}_deg in the header changes the unit)")
         w = np.array([number(c) if c in index else 0.0 for c in WRENCH_COLUMNS])
+        mass = (_mass(cells[index[MASS_COLUMN]], factor[MASS_COLUMN], w, where)
+                if MASS_COLUMN in index else None)
         target = _integer(cells[index["target"]], "target", where)
         if not 0 <= target < n_points:
             raise MeasurementFileError(
@@ -216,7 +231,8 @@ def parse_measurements(text: str, robot, kind: str | None = None,
             repeat = counts.get(key, 0) + 1
         counts[key] = max(counts.get(key, 0), repeat)
         for k, v in (("experiment", experiment), ("repeat", repeat), ("station", station),
-                     ("q", q), ("w", w), ("target", target), ("meas", meas), ("line", n)):
+                     ("q", q), ("w", w), ("target", target), ("meas", meas), ("line", n),
+                     ("mass", mass)):
             out[k].append(v)
     if not out["line"]:
         raise MeasurementFileError(
@@ -238,7 +254,30 @@ def parse_measurements(text: str, robot, kind: str | None = None,
         position_tracker=meas[:, :3] if found != "distance" else None,
         rotation_tracker=meas[:, 3:6] if found == "pose" else None,
         distance=meas[:, 0] if found == "distance" else None,
-        line=np.array(out["line"]), source=source)
+        line=np.array(out["line"]), source=source,
+        mass=np.array(out["mass"]) if MASS_COLUMN in index else None)
+
+
+def _mass(raw: str, factor: float, wrench_world: np.ndarray, where: str) -> float:
+    """The hung mass of a line, kg, checked against the line's force (its weight)."""
+    try:
+        m = float(raw) * factor
+    except ValueError:
+        m = math.nan
+    if not math.isfinite(m) or m < 0:
+        raise MeasurementFileError(
+            f"{where}: column 'mass' holds {raw!r}: give the mass hung at the tool in kg, a "
+            "number >= 0 (0 for an unloaded measurement)")
+    expected = np.array([0.0, 0.0, -m * G]) + 0.0  # no -0 in the message
+    found = wrench_world[:3]
+    tolerance = WEIGHT_TOLERANCE * m * G if m > 0 else 1e-9
+    if np.linalg.norm(found - expected) > tolerance:
+        raise MeasurementFileError(
+            f"{where}: mass {m:g} kg, but the force fx, fy, fz is [{found[0]:.6g}, "
+            f"{found[1]:.6g}, {found[2]:.6g}] N; the weight of that mass is [0, 0, "
+            f"{expected[2]:.6g}] N (world z up, G = {G} m/s²): correct the mass or the force "
+            "(the sheet of the plan gives both)")
+    return m
 
 
 def _integer(raw: str, col: str, where: str) -> int:

@@ -2,7 +2,9 @@
 
 ``robocal sheet plan.json -o measurements.csv`` writes, in the plan's order, one line per
 experiment, repeat and target with the joint values and the wrench to apply, and empty measurement
-cells (format: :mod:`robocal.identification.measurements_file`). Filled files (simulated
+cells (format: :mod:`robocal.identification.measurements_file`). A plan with hung weights gets a
+``mass`` column too (kg, 0 for an unloaded line, after the wrench columns): the technician hangs
+that mass, and the wrench columns, its weight at the working point, stay for identify. Filled files (simulated
 measurements, exports) are written by :func:`write_measurements` with full float precision, so
 that reading them back gives the same numbers.
 """
@@ -10,12 +12,20 @@ that reading them back gives the same numbers.
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from ..files import write_atomic
-from .table import ROTATION_COLUMNS, WRENCH_COLUMNS, MeasurementFileError, MeasurementTable, measured_columns
+from .table import (
+    MASS_COLUMN,
+    ROTATION_COLUMNS,
+    WRENCH_COLUMNS,
+    MeasurementFileError,
+    MeasurementTable,
+    measured_columns,
+)
 
 
 def _fmt(x: float, factor: float) -> str:
@@ -23,10 +33,12 @@ def _fmt(x: float, factor: float) -> str:
 
 
 def measurement_header(joint_names, joint_kinds, kind: str, units: str = "si",
-                       with_station: bool = False) -> tuple[list[str], list[float]]:
+                       with_station: bool = False, with_mass: bool = False
+                       ) -> tuple[list[str], list[float]]:
     """Header cells and SI-to-cell divisors of a measurement file.
 
     ``units``: ``"si"`` (m, rad, N, N·m) or ``"mm-deg"`` (lengths in mm, angles in deg).
+    ``with_mass``: a ``mass`` column (kg) after the wrench columns (hung weights).
     """
     if units not in ("si", "mm-deg"):
         raise MeasurementFileError(f"units must be 'si' or 'mm-deg', got {units!r}")
@@ -42,8 +54,8 @@ def measurement_header(joint_names, joint_kinds, kind: str, units: str = "si",
         else:
             cells.append(name)
             factors.append(1.0)
-    cells += list(WRENCH_COLUMNS) + ["target"]
-    factors += [1.0] * 7
+    cells += list(WRENCH_COLUMNS) + ([MASS_COLUMN] if with_mass else []) + ["target"]
+    factors += [1.0] * (8 if with_mass else 7)
     for c in measured_columns(kind):
         is_angle = c in ROTATION_COLUMNS
         if human:
@@ -57,10 +69,12 @@ def measurement_header(joint_names, joint_kinds, kind: str, units: str = "si",
 
 def format_measurements(table: MeasurementTable, joint_kinds, units: str = "si",
                         comments: tuple[str, ...] = (), empty: bool = False) -> str:
-    """CSV text of a table; ``empty`` leaves the measurement cells blank (a sheet to fill in)."""
+    """CSV text of a table; ``empty`` leaves the measurement cells blank (a sheet to fill in).
+    A table with ``mass`` (hung weights) gets the ``mass`` column."""
     with_station = len(table.stations) > 1 or (table.stations and table.stations[0] != "1")
+    with_mass = table.mass is not None
     cells, factors = measurement_header(table.joint_names, joint_kinds, table.kind, units,
-                                        with_station)
+                                        with_station, with_mass)
     out = [f"# {c}" if c else "#" for c in comments]
     out.append(",".join(cells))
     for k in range(len(table)):
@@ -70,6 +84,8 @@ def format_measurements(table: MeasurementTable, joint_kinds, units: str = "si",
         f = iter(factors[len(row):])
         row += [_fmt(v, next(f)) for v in table.q[k]]
         row += [_fmt(v, next(f)) for v in table.wrench_world[k]]
+        if with_mass:
+            row.append(_fmt(table.mass[k], next(f)))
         next(f)
         row.append(str(int(table.target[k])))
         if table.kind == "distance":
@@ -91,12 +107,28 @@ def _csv_text(value: str) -> str:
 
 def write_measurements(table: MeasurementTable, path: str | Path, joint_kinds,
                        units: str = "si", comments: tuple[str, ...] = ()) -> Path:
-    """Write a measurement file atomically (SI or mm-deg units, full float precision)."""
+    """Write a measurement file atomically (SI or mm-deg units, full float precision; the
+    ``mass`` column when the table has masses, :func:`with_masses`)."""
     return write_atomic(path, format_measurements(table, joint_kinds, units, comments))
 
 
+def with_masses(table: MeasurementTable, masses) -> MeasurementTable:
+    """The table with the hung mass of each line, kg: ``masses`` (m,) gives that of each of the
+    plan's experiments, whose ids are ``"1"``.. ``"m"`` (plan order, as the sheet and
+    :func:`~robocal.identification.simulate_measurements` number them); None: the table."""
+    if masses is None:
+        return table
+    masses = np.asarray(masses, dtype=float)
+    ids = {str(k + 1): float(m) for k, m in enumerate(masses)}
+    unknown = sorted(set(table.experiment) - set(ids))
+    if unknown:
+        raise MeasurementFileError(f"{table.source}: experiment id(s) {unknown[:5]} are not among "
+                                   f"the plan's {len(masses)} experiments (1..{len(masses)})")
+    return replace(table, mass=np.array([ids[e] for e in table.experiment]))
+
+
 def sheet_table(q, wrench_world, joint_names, kind: str, targets: int,
-                repeats: int = 1, visible=None) -> MeasurementTable:
+                repeats: int = 1, visible=None, masses=None) -> MeasurementTable:
     """The lines of a measurement sheet: experiment (1-based, plan order) x repeat x target.
 
     Args:
@@ -106,6 +138,7 @@ def sheet_table(q, wrench_world, joint_names, kind: str, targets: int,
         visible: (m, s, k) bool, the plan's visibility with s >= 2 stations (position or
             pose): then one line per experiment x repeat x station x target it sees, station
             ids ``"1"``, ``"2"``... (each station measures in its own frame).
+        masses: (m,) kg, the mass hung in each experiment (hung weights), else None.
     """
     if kind not in ("position", "pose", "distance"):
         raise MeasurementFileError(f"measurement must be position, pose or distance, got {kind!r}")
@@ -127,11 +160,12 @@ def sheet_table(q, wrench_world, joint_names, kind: str, targets: int,
                 ws.append(we)
     N = len(exp)
     zeros3 = [[0.0, 0.0, 0.0]] * N
-    return MeasurementTable(
+    table = MeasurementTable(
         kind, tuple(joint_names), tuple(exp), rep, tuple(st), qs, ws, tgt,
         position_tracker=None if kind == "distance" else zeros3,
         rotation_tracker=zeros3 if kind == "pose" else None,
         distance=[0.0] * N if kind == "distance" else None, source="sheet")
+    return with_masses(table, masses)
 
 
 def write_sheet(plan, path: str | Path, repeats: int = 1, units: str = "si") -> Path:
@@ -158,13 +192,13 @@ def write_sheet(plan, path: str | Path, repeats: int = 1, units: str = "si") -> 
     if plan.visible is not None and plan.tracker and len(plan.tracker["stations"]) >= 2:
         visible = np.asarray(plan.visible).reshape(len(plan.q), len(plan.tracker["stations"]),
                                                    len(points))
-    table = sheet_table(plan.q, plan.wrench_world, names, kind, len(points), repeats, visible)
+    table = sheet_table(plan.q, plan.wrench_world, names, kind, len(points), repeats, visible,
+                        plan.mass)
     measured = ", ".join(measured_columns(kind))
     comments = (
         f"robocal measurement sheet for plan {plan.name}: {len(plan.q)} experiments x {repeats} "
         f"repeat(s) x {len(points)} target(s), {kind} measurement, robot {plan.robot_source}",
-        "For each line: move to the joint values, apply the wrench (N, N·m, world axes at the "
-        "working point),",
+        *_load_lines(plan),
         f"measure the target (tool point index) and fill in {measured} in the tracker's frame "
         + ("(m, rad)." if units == "si" else "(mm, deg)."),
         "Leave the measurement cells empty for a target that was not seen. Joint values may be "
@@ -180,6 +214,20 @@ def write_sheet(plan, path: str | Path, repeats: int = 1, units: str = "si") -> 
     return write_atomic(path, text)
 
 
+def _load_lines(plan) -> tuple[str, ...]:
+    """The sheet's instruction about the load: the wrench to apply, or the mass to hang."""
+    if plan.mass is None:
+        return ("For each line: move to the joint values, apply the wrench (N, N·m, world axes "
+                "at the working point),",)
+    com = (plan.loads or {}).get("load_com")
+    where = "" if com is None else (", its centre of mass at [" + ", ".join(
+        f"{c:g}" for c in com) + "] m in the tool frame")
+    return ("For each line: move to the joint values, hang the mass given in the mass column "
+            f"(kg{where}; 0: no mass),",
+            "(fx..mz are that mass's weight at the working point, N, N·m, world axes: leave "
+            "them as they are; identify checks the force against the mass),")
+
+
 def _joint_kinds(plan, names) -> list[str]:
     """Joint kinds of the plan's robot (loaded once, for the unit of each joint column)."""
     robot = plan.robot if plan.robot is not None else plan.load_robot()
@@ -189,5 +237,5 @@ def _joint_kinds(plan, names) -> list[str]:
     return list(robot.joint_kinds)
 
 
-__all__ = ["format_measurements", "measurement_header", "sheet_table", "write_measurements",
-           "write_sheet"]
+__all__ = ["format_measurements", "measurement_header", "sheet_table", "with_masses",
+           "write_measurements", "write_sheet"]

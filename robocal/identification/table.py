@@ -14,6 +14,7 @@ from ..errors import ScenarioError
 
 KINDS = ("position", "pose", "distance")
 WRENCH_COLUMNS = ("fx", "fy", "fz", "mx", "my", "mz")
+MASS_COLUMN = "mass"
 POSITION_COLUMNS = ("x", "y", "z")
 ROTATION_COLUMNS = ("rx", "ry", "rz")
 DISTANCE_COLUMN = "distance"
@@ -22,6 +23,7 @@ UNITS = {
     "angle": {"rad": 1.0, "deg": math.pi / 180.0},
     "force": {"N": 1.0, "kN": 1e3},
     "moment": {"Nm": 1.0, "kNm": 1e3},
+    "mass": {"kg": 1.0},
 }
 class MeasurementFileError(ScenarioError):
     """A measurement file or measurement sheet cannot be read; the message gives the line."""
@@ -47,6 +49,8 @@ class MeasurementTable:
         distance: measured pivot-to-target distances, (N,), m, or None.
         line: line number in the file of each entry, (N,) int (0 for tables built in code).
         source: the file name (for messages).
+        mass: the mass hung at the tool, (N,), kg (0: unloaded), for hung weights (the wrench is
+            then its weight), or None.
     """
 
     kind: str
@@ -62,6 +66,7 @@ class MeasurementTable:
     distance: np.ndarray | None = None
     line: np.ndarray | None = None
     source: str = "measurements"
+    mass: np.ndarray | None = None
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -72,7 +77,8 @@ class MeasurementTable:
             arr = np.zeros(N, dtype=int) if value is None else np.asarray(value, dtype=int).copy()
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
-        for name in ("q", "wrench_world", "position_tracker", "rotation_tracker", "distance"):
+        for name in ("q", "wrench_world", "position_tracker", "rotation_tracker", "distance",
+                     "mass"):
             value = getattr(self, name)
             if value is not None:
                 arr = np.array(value, dtype=float)
@@ -87,7 +93,7 @@ class MeasurementTable:
                 raise MeasurementFileError(f"a {self.kind} measurement table needs {name}")
         shapes = {"q": (N, len(self.joint_names)), "wrench_world": (N, 6), "target": (N,),
                   "repeat": (N,), "line": (N,), "position_tracker": (N, 3),
-                  "rotation_tracker": (N, 3), "distance": (N,)}
+                  "rotation_tracker": (N, 3), "distance": (N,), "mass": (N,)}
         for name, shape in shapes.items():
             value = getattr(self, name)
             if value is not None and value.shape != shape:
@@ -124,7 +130,7 @@ class MeasurementTable:
             self.kind, self.joint_names, tuple(self.experiment[i] for i in idx), self.repeat[idx],
             tuple(self.station[i] for i in idx), self.q[idx], self.wrench_world[idx],
             self.target[idx], pick(self.position_tracker), pick(self.rotation_tracker),
-            pick(self.distance), self.line[idx], self.source)
+            pick(self.distance), self.line[idx], self.source, pick(self.mass))
 
 
 def measured_columns(kind: str) -> tuple[str, ...]:
@@ -133,5 +139,6 @@ def measured_columns(kind: str) -> tuple[str, ...]:
 
 
 
-__all__ = ["DISTANCE_COLUMN", "KINDS", "POSITION_COLUMNS", "ROTATION_COLUMNS", "UNITS",
-           "WRENCH_COLUMNS", "MeasurementFileError", "MeasurementTable", "measured_columns"]
+__all__ = ["DISTANCE_COLUMN", "KINDS", "MASS_COLUMN", "POSITION_COLUMNS", "ROTATION_COLUMNS",
+           "UNITS", "WRENCH_COLUMNS", "MeasurementFileError", "MeasurementTable",
+           "measured_columns"]

@@ -14,7 +14,7 @@ robot programs.
 from .controller import ControllerConvention, ControllerError, controller_for, parse_controller
 from .formats import FORMATS, ProgramFormat, ProgramFormatError, get_format
 from .order import HOME, Leg, OrderResult, default_home, fixed_order, plan_order
-from .sequence import Program, Stop, build_program, wrench_text
+from .sequence import Program, Stop, build_program, mass_step_text, mass_text, wrench_text
 from .tour import solve_tour
 from .transitions import (
     Resolution,
@@ -46,6 +46,8 @@ __all__ = [
     "fixed_order",
     "get_format",
     "interpolate",
+    "mass_step_text",
+    "mass_text",
     "parse_controller",
     "plan_order",
     "solve_tour",

@@ -55,13 +55,25 @@ def add_parser(subparsers) -> argparse.ArgumentParser:
 
 
 def _read(path: Path):
-    """(raw dict, q (m, n), wrench_world (m, 6), robot) of a plan file (checked by read_plan)."""
+    """(raw dict, q (m, n), wrench_world (m, 6), robot, plan) of a plan file (checked by
+    read_plan)."""
     from ..plan_reader import read_plan
 
     plan = read_plan(path)
     robot = plan.load_robot()
     raw = json.loads(path.read_text(encoding="utf-8-sig"))
-    return raw, np.asarray(plan.q), np.asarray(plan.wrench_world), robot
+    return raw, np.asarray(plan.q), np.asarray(plan.wrench_world), robot, plan
+
+
+def _hung_weights(plan, where: str):
+    """(masses (m,) kg, load_com m) of a plan with hung weights, else (None, None)."""
+    if plan.loads is None and plan.mass is None:
+        return None, None
+    if plan.loads is None or plan.mass is None:
+        raise ScenarioError(f"{where}: hung weights need both the top-level loads (kind, masses, "
+                            "load_com) and a mass per experiment; the file has only "
+                            + ("loads" if plan.mass is None else "the masses"))
+    return np.asarray(plan.mass), tuple(plan.loads["load_com"])
 
 
 def _order_of_file(raw: dict, q, robot, conv, where: str) -> OrderResult | None:
@@ -143,7 +155,8 @@ def cmd_export(args) -> int:
     if not folder.is_dir():
         raise RobocalError(f"cannot write {out}: folder {folder} does not exist")
     fmt = get_format(args.format)
-    raw, q, w, robot = _read(plan_path)
+    raw, q, w, robot, plan = _read(plan_path)
+    masses, load_com = _hung_weights(plan, str(plan_path))
     conv = controller_for(robot)
     fmt.check(conv)
     checked_against = None
@@ -164,9 +177,15 @@ def cmd_export(args) -> int:
         w = np.zeros_like(w)
     name = "".join(ch if ch.isalnum() else "_" for ch in out.stem) or "robocal_plan"
     name = name if name[0].isalpha() else "p_" + name
+    header = _header(args, robot, conv, result, checked_against)
+    if masses is not None:
+        c = load_com
+        header.append("loads: hung weights of " + ", ".join(f"{m:g}" for m in plan.loads["masses"])
+                      + f" kg, centre of mass at [{c[0]:.3f}, {c[1]:.3f}, {c[2]:.3f}] m in the "
+                      "tool frame; the program starts with no mass hung")
     program = build_program(q, w, result, conv, name=name, robot_name=robot.name,
                             dwell=args.dwell, speed=args.speed, pause_for_load=not args.no_pause,
-                            header=_header(args, robot, conv, result, checked_against))
+                            header=header, masses=masses, load_com=load_com)
     write_atomic(out, fmt.write(program))
     if note:
         print(note)

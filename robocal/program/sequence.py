@@ -3,8 +3,11 @@ any via poses of detours), home.
 
 At each measurement pose the operator applies the calibration wrench the plan asks for (the
 program pauses for it when there is one), and the arm stands still for ``dwell`` seconds while
-the laser tracker measures. Joint values are URDF values (rad or m); exporters convert them with
-the controller convention (:mod:`robocal.program.controller`).
+the laser tracker measures. With hung weights (a plan whose ``loads`` are ``weights``) the load
+is a mass to hang at the tool instead: the program names it, and pauses where the operator hangs,
+swaps, keeps or removes a mass (:meth:`Program.mass_change`, :func:`mass_step_text`); it does not
+pause between two unloaded poses. Joint values are URDF values (rad or m); exporters convert
+them with the controller convention (:mod:`robocal.program.controller`).
 """
 
 from __future__ import annotations
@@ -27,12 +30,14 @@ class Stop:
         q: (n,) URDF joint values, rad or m. kind: ``"home"``, ``"via"`` or ``"measure"``.
         experiment: index into the plan's experiments (measure and via stops), else None.
         wrench_world: (6,) N, N·m at the working point, world axes (measure stops), else None.
+        mass: the mass hung at the tool, kg (0: none), for hung weights (measure stops), else None.
     """
 
     q: np.ndarray
     kind: str
     experiment: int | None = None
     wrench_world: np.ndarray | None = None
+    mass: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,8 +48,11 @@ class Program:
         name: program / module name (letters, digits, underscores). robot_name: for comments.
         stops: home, ..., home. controller: the joint convention and axis speeds.
         dwell: s of standstill at each measurement pose. speed: % of the axis maximum speeds.
-        pause_for_load: stop for the operator at each pose with a non-zero wrench.
+        pause_for_load: stop for the operator at each pose with a non-zero wrench (hung
+            weights: where a mass is hung, kept or removed, :meth:`pauses_at`).
         header: comment lines for the top of the file (plan, order, checks).
+        load_com: with hung weights, the masses' centre of mass in the tool frame, m (the
+            measure stops then carry their ``mass``); None for a free force.
     """
 
     name: str
@@ -55,6 +63,12 @@ class Program:
     speed: float = 20.0
     pause_for_load: bool = True
     header: tuple[str, ...] = ()
+    load_com: tuple[float, float, float] | None = None
+
+    @property
+    def hung_weights(self) -> bool:
+        """True: the loads are masses to hang (the measure stops carry ``mass``)."""
+        return self.load_com is not None
 
     @property
     def measure_count(self) -> int:
@@ -78,6 +92,33 @@ class Program:
         done = sum(1 for t in self.stops[:k + 1] if t.kind == "measure")
         return f"pose {done} of {self.measure_count}: experiment {s.experiment + 1}"
 
+    def load_text(self, k: int) -> str:
+        """Words for the load of measure stop k: :func:`wrench_text`, or with hung weights
+        :func:`mass_text`."""
+        s = self.stops[k]
+        if self.hung_weights:
+            return mass_text(s.mass, self.load_com)
+        return wrench_text(s.wrench_world)
+
+    def mass_change(self, k: int) -> tuple[float, float]:
+        """(mass hung before, mass to hang) at measure stop k, kg (hung weights): the program
+        starts with no mass; the one before is that of the previous measure stop."""
+        before = 0.0
+        for s in self.stops[:k]:
+            if s.kind == "measure":
+                before = float(s.mass)
+        return before, float(self.stops[k].mass)
+
+    def pauses_at(self, k: int) -> bool:
+        """The program stops for the operator at measure stop k: a free force, when it applies
+        one (:func:`has_load`); hung weights, when a mass is to hang there or was hung before
+        (to hang, swap, keep or remove it). Never with ``pause_for_load`` off."""
+        if not self.pause_for_load:
+            return False
+        if self.hung_weights:
+            return max(self.mass_change(k)) > 0
+        return has_load(self.stops[k])
+
 
 def wrench_text(wrench_world) -> str:
     """Words for the calibration load, ASCII: ``apply 850.0 N along [+0.000, +0.000, -1.000]
@@ -96,6 +137,31 @@ def wrench_text(wrench_world) -> str:
     return "; ".join(parts) if parts else "no load"
 
 
+def mass_text(mass: float, load_com) -> str:
+    """Words for a hung mass, ASCII: ``hang the 100 kg mass (its centre of mass at [0.000,
+    0.000, 0.100] m in the tool frame)``; ``no mass (unloaded)`` for 0."""
+    if mass <= 0:
+        return "no mass (unloaded)"
+    c = load_com
+    return (f"hang the {mass:g} kg mass (its centre of mass at [{c[0]:.3f}, {c[1]:.3f}, "
+            f"{c[2]:.3f}] m in the tool frame)")
+
+
+def mass_step_text(before: float, mass: float) -> str:
+    """What the operator does before measuring, in words: ``hang the 100 kg mass``, ``replace
+    the 50 kg mass by the 100 kg mass``, ``keep the 100 kg mass hung (unchanged)``, ``remove the
+    100 kg mass`` (``nothing to hang`` when neither is hung)."""
+    if mass > 0 and before <= 0:
+        return f"hang the {mass:g} kg mass"
+    if mass > 0 and before == mass:
+        return f"keep the {mass:g} kg mass hung (unchanged)"
+    if mass > 0:
+        return f"replace the {before:g} kg mass by the {mass:g} kg mass"
+    if before > 0:
+        return f"remove the {before:g} kg mass"
+    return "nothing to hang"
+
+
 def has_load(stop: Stop) -> bool:
     return stop.wrench_world is not None and bool(np.any(np.abs(stop.wrench_world) > 1e-9))
 
@@ -103,24 +169,39 @@ def has_load(stop: Stop) -> bool:
 def build_program(q, wrench_world, order: OrderResult, controller: ControllerConvention, *,
                   name: str = "robocal_plan", robot_name: str = "", dwell: float = 2.0,
                   speed: float = 20.0, pause_for_load: bool = True,
-                  header=()) -> Program:
-    """The program of a plan: experiments q (m, n) with wrenches (m, 6), in ``order``'s stops."""
+                  header=(), masses=None, load_com=None) -> Program:
+    """The program of a plan: experiments q (m, n) with wrenches (m, 6), in ``order``'s stops.
+
+    ``masses`` (m,) kg and ``load_com`` ([x, y, z] m, tool frame): the hung weights of a plan
+    whose loads are masses (``PlanFile.mass``, ``PlanFile.loads["load_com"]``), both or neither.
+    """
     if not (isinstance(dwell, (int, float)) and math.isfinite(dwell) and 0 <= dwell <= 3600):
         raise InvalidInput(f"--dwell takes seconds in [0, 3600], got {dwell!r}")
     if not (isinstance(speed, (int, float)) and math.isfinite(speed) and 0 < speed <= 100):
         raise InvalidInput(f"--speed takes a percentage in (0, 100], got {speed!r}")
     q = np.asarray(q, dtype=float)
     w = np.asarray(wrench_world, dtype=float)
+    if (masses is None) != (load_com is None):
+        raise InvalidInput("hung weights need both the masses (kg, one per experiment) and "
+                           "load_com ([x, y, z], m, tool frame), or neither")
+    if masses is not None:
+        masses = np.asarray(masses, dtype=float)
+        if masses.shape != (len(q),) or not np.all(np.isfinite(masses) & (masses >= 0)):
+            raise InvalidInput(f"masses must hold {len(q)} masses >= 0 in kg (one per "
+                               f"experiment), got {masses.tolist()!r:.80}")
+        load_com = tuple(float(c) for c in load_com)
     stops = []
     for pose, measured in order.stops():
         if pose == HOME:
             stops.append(Stop(np.asarray(order.home, dtype=float), "home"))
         elif measured:
-            stops.append(Stop(q[pose], "measure", pose, w[pose]))
+            stops.append(Stop(q[pose], "measure", pose, w[pose],
+                              None if masses is None else float(masses[pose])))
         else:
             stops.append(Stop(q[pose], "via", pose))
     return Program(name, robot_name, tuple(stops), controller, float(dwell), float(speed),
-                   pause_for_load, tuple(header))
+                   pause_for_load, tuple(header), load_com)
 
 
-__all__ = ["Program", "Stop", "build_program", "has_load", "wrench_text"]
+__all__ = ["Program", "Stop", "build_program", "has_load", "mass_step_text", "mass_text",
+           "wrench_text"]

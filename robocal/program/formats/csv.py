@@ -3,8 +3,9 @@
 Columns: ``stop, kind, experiment`` (1-based, empty for home), ``<joint>_rad`` or ``<joint>_m``
 per URDF joint (9 decimals), ``<axis>_deg`` or ``<axis>_mm`` per controller axis (6 decimals,
 after the controller's signs, offsets and coupling), ``dwell_s``, ``fx_N, fy_N, fz_N, mx_Nm,
-my_Nm, mz_Nm`` (world axes, at the working point) and ``load`` (in words). ``#`` lines at the top
-are comments. The reader returns the URDF columns.
+my_Nm, mz_Nm`` (world axes, at the working point), with hung weights ``mass_kg`` (the mass to
+hang at a measure stop, 0 for none) and ``load`` (in words). ``#`` lines at the top are
+comments. The reader returns the URDF columns.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import io
 import numpy as np
 
 from ..controller import ControllerConvention
-from ..sequence import Program, wrench_text
+from ..sequence import Program
 from .base import ProgramFormat, ProgramFormatError, comment_lines
 
 
@@ -32,16 +33,19 @@ class CsvFormat(ProgramFormat):
         urdf_cols = [f"J{k + 1}_{'m' if p else 'rad'}" for k, p in enumerate(conv.prismatic)]
         ctrl_cols = [f"{a}_{'mm' if p else 'deg'}" for a, p in zip(conv.axes, conv.prismatic)]
         writer = _csv.writer(out, lineterminator="\n")
+        mass_col = ["mass_kg"] if program.hung_weights else []
         writer.writerow(["stop", "kind", "experiment", *urdf_cols, *ctrl_cols, "dwell_s", "fx_N",
-                         "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm", "load"])
+                         "fy_N", "fz_N", "mx_Nm", "my_Nm", "mz_Nm", *mass_col, "load"])
         ctrl = program.controller_values()
         for k, (stop, c) in enumerate(zip(program.stops, ctrl)):
             w = stop.wrench_world if stop.wrench_world is not None else np.zeros(6)
             dwell = program.dwell if stop.kind == "measure" else 0.0
+            measure = stop.kind == "measure"
+            mass = [f"{stop.mass:g}" if measure else ""] if program.hung_weights else []
             writer.writerow([k + 1, stop.kind, "" if stop.experiment is None else stop.experiment + 1,
                              *[f"{x:.9f}" for x in stop.q], *[f"{x:.6f}" for x in c], f"{dwell:g}",
-                             *[f"{x:.3f}" for x in w],
-                             wrench_text(stop.wrench_world) if stop.kind == "measure" else ""])
+                             *[f"{x:.3f}" for x in w], *mass,
+                             program.load_text(k) if measure else ""])
         return out.getvalue()
 
     def read(self, text: str, controller: ControllerConvention) -> np.ndarray:

@@ -5,7 +5,8 @@ Every stop is a position ``P[k]`` in ``/POS`` with ``J1..J6`` in deg (extended a
 mm) with 3 decimals, in the controller's convention (signs, offsets and the J2/J3 interaction:
 the controller's J3 is measured from the horizontal), moved to by ``J P[k] <speed>% FINE``;
 ``!`` remarks (32 characters at most) name the stop and the load; ``PAUSE`` waits for the
-operator to apply the load; ``WAIT <dwell>(sec)`` is the tracker dwell. Convert to .tp with
+operator to apply the load (hung weights: the remark before it says to hang, swap, keep or
+remove the mass); ``WAIT <dwell>(sec)`` is the tracker dwell. Convert to .tp with
 FANUC's tools (ROBOGUIDE or the controller's ASCII upload option). The reader parses ``/POS``
 in the order of the ``J P[k]`` lines.
 """
@@ -18,7 +19,7 @@ import textwrap
 import numpy as np
 
 from ..controller import ControllerConvention
-from ..sequence import Program, has_load
+from ..sequence import Program
 from .base import NUMBER, ProgramFormat, ProgramFormatError, positional_axes
 
 _AXES = [f"J{k}" for k in range(1, 7)] + [f"E{k}" for k in range(1, 4)]
@@ -29,12 +30,28 @@ def _remark(text: str) -> str:
 
 
 def _load_remark(stop) -> str:
+    if stop.mass is not None:
+        return f"mass {stop.mass:g}kg" if stop.mass > 0 else "no mass"
     w = stop.wrench_world
     f = float(np.linalg.norm(w[:3]))
     if f <= 1e-9:
         return "no force"
     d = w[:3] / f
     return f"{f:.0f}N {d[0]:+.2f},{d[1]:+.2f},{d[2]:+.2f}"
+
+
+def _pause_remark(program: Program, k: int) -> str:
+    """The remark before the pause at measure stop k (32 characters)."""
+    if not program.hung_weights:
+        return "apply the load, then resume"
+    before, mass = program.mass_change(k)
+    if mass <= 0:
+        return f"remove {before:g}kg, then resume"
+    if before <= 0:
+        return f"hang {mass:g}kg, then resume"
+    if before == mass:
+        return f"keep {mass:g}kg hung, resume"
+    return f"swap {before:g}kg for {mass:g}kg, resume"
 
 
 class FanucLsFormat(ProgramFormat):
@@ -57,8 +74,8 @@ class FanucLsFormat(ProgramFormat):
             body.append(_remark(label + (" " + _load_remark(stop) if stop.kind == "measure" else "")))
             body.append(f"J P[{k + 1}] {speed}% FINE ;")
             if stop.kind == "measure":
-                if program.pause_for_load and has_load(stop):
-                    body.append(_remark("apply the load, then resume"))
+                if program.pauses_at(k):
+                    body.append(_remark(_pause_remark(program, k)))
                     body.append("PAUSE ;")
                 body.append(f"WAIT {program.dwell:.2f}(sec) ;")
         lines = [f"/PROG  {name}", "/ATTR", "OWNER\t\t= MNEDITOR;",

@@ -2,8 +2,9 @@
 
 Each stop is ``PTP {AXIS: A1 .., A6 ..}`` (``E6AXIS`` with the external axes ``E1``.. of a track),
 in deg and mm with 4 decimals, after the controller's signs and offsets; the load to apply and
-the stop's role are ``;`` comments; ``HALT`` waits for the operator to apply the load, ``WAIT SEC``
-is the tracker dwell. Axis speeds are set to the ``--speed`` percentage with ``$VEL_AXIS`` /
+the stop's role are ``;`` comments; ``HALT`` waits for the operator to apply the load (hung weights:
+to hang, swap, keep or remove the mass, named in the comment after it), ``WAIT SEC`` is the
+tracker dwell. Axis speeds are set to the ``--speed`` percentage with ``$VEL_AXIS`` /
 ``$VEL_EXTAX``; ``BAS(#INITMOV, 0)`` initialises the motion parameters first. The reader parses
 the PTP aggregates.
 """
@@ -15,7 +16,7 @@ import re
 import numpy as np
 
 from ..controller import ControllerConvention
-from ..sequence import Program, has_load, wrench_text
+from ..sequence import Program, mass_step_text
 from .base import NUMBER, ProgramFormat, ProgramFormatError, comment_lines, positional_axes
 
 _AXES = [f"A{k}" for k in range(1, 7)] + [f"E{k}" for k in range(1, 7)]
@@ -47,12 +48,14 @@ class KrlFormat(ProgramFormat):
         for k, (stop, c) in enumerate(zip(program.stops, values)):
             lines.append(f"; {program.stop_label(k)}")
             if stop.kind == "measure":
-                lines.append(f"; load: {wrench_text(stop.wrench_world)}")
+                lines.append(f"; load: {program.load_text(k)}")
             order = sorted(range(len(axes)), key=lambda j: _AXES.index(axes[j]))
             agg = ", ".join(f"{axes[j]} {c[j]:.4f}" for j in order)
             lines.append(f"PTP {{{kind}: {agg}}}")
             if stop.kind == "measure":
-                if program.pause_for_load and has_load(stop):
+                if program.pauses_at(k) and program.hung_weights:
+                    lines.append(f"HALT ; {mass_step_text(*program.mass_change(k))}, then restart")
+                elif program.pauses_at(k):
                     lines.append("HALT ; apply the load above, then restart")
                 lines.append(f"WAIT SEC {program.dwell:g} ; tracker measurement")
         lines.append("END")

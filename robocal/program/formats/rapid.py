@@ -3,7 +3,8 @@
 Every stop is a ``CONST jointtarget`` ([[rax_1..rax_6] deg, [eax_a..eax_f] mm or deg, 9E9 where
 unused], 4 decimals, after the controller's signs and offsets) and ``MoveAbsJ ..\\NoEOffs, v1000,
 fine, tool0;`` in ``main``; ``VelSet`` sets the ``--speed`` override; ``!`` comments carry the
-load; ``TPWrite`` + ``Stop;`` wait for the operator to apply it; ``WaitTime`` is the tracker dwell.
+load; ``TPWrite`` + ``Stop;`` wait for the operator to apply it (hung weights: to hang, swap,
+keep or remove the mass it names); ``WaitTime`` is the tracker dwell.
 The reader maps the MoveAbsJ calls to their jointtargets.
 """
 
@@ -14,7 +15,7 @@ import re
 import numpy as np
 
 from ..controller import ControllerConvention
-from ..sequence import Program, has_load, wrench_text
+from ..sequence import Program, mass_step_text
 from .base import ProgramFormat, ProgramFormatError, comment_lines, positional_axes
 
 _AXES = [f"rax_{k}" for k in range(1, 7)] + [f"eax_{c}" for c in "abcdef"]
@@ -25,6 +26,15 @@ def _target(c, axes) -> str:
     rob = ",".join(vals.get(a, "0") for a in _AXES[:6])
     ext = ",".join(vals.get(a, "9E9") for a in _AXES[6:])
     return f"[[{rob}],[{ext}]]"
+
+
+def _pause_message(program: Program, k: int) -> str:
+    """The TPWrite text of the pause at measure stop k (at most 80 characters)."""
+    e = program.stops[k].experiment + 1
+    if not program.hung_weights:
+        return f"Apply the load of experiment {e}"
+    step = mass_step_text(*program.mass_change(k))
+    return f"{step[0].upper()}{step[1:]} (experiment {e}), then restart"[:80]
 
 
 class RapidFormat(ProgramFormat):
@@ -46,11 +56,11 @@ class RapidFormat(ProgramFormat):
         for k, stop in enumerate(program.stops):
             lines.append(f"    ! {program.stop_label(k)}")
             if stop.kind == "measure":
-                lines.append(f"    ! load: {wrench_text(stop.wrench_world)}")
+                lines.append(f"    ! load: {program.load_text(k)}")
             lines.append(f"    MoveAbsJ p{k + 1}\\NoEOffs, v1000, fine, tool0;")
             if stop.kind == "measure":
-                if program.pause_for_load and has_load(stop):
-                    lines.append(f'    TPWrite "Apply the load of experiment {stop.experiment + 1}";')
+                if program.pauses_at(k):
+                    lines.append(f'    TPWrite "{_pause_message(program, k)}";')
                     lines.append("    Stop;")
                 lines.append(f"    WaitTime {program.dwell:g};")
         lines += ["  ENDPROC", "ENDMODULE"]

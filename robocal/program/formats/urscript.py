@@ -3,7 +3,8 @@
 Every stop is ``movej([b, s, e, w1, w2, w3], a=.., v=..)`` in rad with 6 decimals (the UR
 controller counts the joints as ur_description does); ``v`` is ``--speed`` % of the slowest
 axis' maximum speed (rad/s), ``a`` 1.4 rad/s²; ``#`` comments carry the load;
-``popup(.., blocking=True)`` waits for the operator to apply it; ``sleep`` is the tracker dwell.
+``popup(.., blocking=True)`` waits for the operator to apply it (hung weights: to hang, swap,
+keep or remove the mass it names); ``sleep`` is the tracker dwell.
 The reader parses the movej lists.
 """
 
@@ -14,8 +15,17 @@ import re
 import numpy as np
 
 from ..controller import ControllerConvention
-from ..sequence import Program, has_load, wrench_text
+from ..sequence import Program, mass_step_text
 from .base import ProgramFormat, ProgramFormatError, comment_lines, numbers
+
+
+def _pause_message(program: Program, k: int) -> str:
+    """The popup text of the pause at measure stop k."""
+    e = program.stops[k].experiment + 1
+    if not program.hung_weights:
+        return f"Apply the load of experiment {e}"
+    step = mass_step_text(*program.mass_change(k))
+    return f"{step[0].upper()}{step[1:]} (experiment {e}), then continue"
 
 
 class UrScriptFormat(ProgramFormat):
@@ -37,12 +47,12 @@ class UrScriptFormat(ProgramFormat):
         for k, (stop, c) in enumerate(zip(program.stops, values)):
             lines.append(f"  # {program.stop_label(k)}")
             if stop.kind == "measure":
-                lines.append(f"  # load: {wrench_text(stop.wrench_world)}")
+                lines.append(f"  # load: {program.load_text(k)}")
             lines.append(f"  movej([{', '.join(f'{x:.6f}' for x in c)}], a=1.4, v={v:.4f})")
             if stop.kind == "measure":
-                if program.pause_for_load and has_load(stop):
-                    lines.append(f'  popup("Apply the load of experiment {stop.experiment + 1}", '
-                                 'title="robocal", blocking=True)')
+                if program.pauses_at(k):
+                    lines.append(f'  popup("{_pause_message(program, k)}", title="robocal", '
+                                 'blocking=True)')
                 lines.append(f"  sleep({program.dwell:g})")
         lines += ["end", f"{program.name}()"]
         return "\n".join(lines) + "\n"
