@@ -109,6 +109,16 @@ class Program:
                 before = float(s.mass)
         return before, float(self.stops[k].mass)
 
+    def pause_message(self, k: int, then: str) -> str:
+        """The operator's message at the pause of measure stop k, for controllers that show one
+        (RAPID's TPWrite, URScript's popup): apply the load, or with hung weights
+        :func:`mass_step_text` and ``then`` (what the operator does next, e.g. ``"restart"``)."""
+        e = self.stops[k].experiment + 1
+        if not self.hung_weights:
+            return f"Apply the load of experiment {e}"
+        step = mass_step_text(*self.mass_change(k))
+        return f"{step[0].upper()}{step[1:]} (experiment {e}), then {then}"
+
     def pauses_at(self, k: int) -> bool:
         """The program stops for the operator at measure stop k: a free force, when it applies
         one (:func:`has_load`); hung weights, when a mass is to hang there or was hung before

@@ -15,7 +15,7 @@ import re
 import numpy as np
 
 from ..controller import ControllerConvention
-from ..sequence import Program, mass_step_text
+from ..sequence import Program
 from .base import ProgramFormat, ProgramFormatError, comment_lines, positional_axes
 
 _AXES = [f"rax_{k}" for k in range(1, 7)] + [f"eax_{c}" for c in "abcdef"]
@@ -26,15 +26,6 @@ def _target(c, axes) -> str:
     rob = ",".join(vals.get(a, "0") for a in _AXES[:6])
     ext = ",".join(vals.get(a, "9E9") for a in _AXES[6:])
     return f"[[{rob}],[{ext}]]"
-
-
-def _pause_message(program: Program, k: int) -> str:
-    """The TPWrite text of the pause at measure stop k (at most 80 characters)."""
-    e = program.stops[k].experiment + 1
-    if not program.hung_weights:
-        return f"Apply the load of experiment {e}"
-    step = mass_step_text(*program.mass_change(k))
-    return f"{step[0].upper()}{step[1:]} (experiment {e}), then restart"[:80]
 
 
 class RapidFormat(ProgramFormat):
@@ -60,7 +51,8 @@ class RapidFormat(ProgramFormat):
             lines.append(f"    MoveAbsJ p{k + 1}\\NoEOffs, v1000, fine, tool0;")
             if stop.kind == "measure":
                 if program.pauses_at(k):
-                    lines.append(f'    TPWrite "{_pause_message(program, k)}";')
+                    message = program.pause_message(k, "restart")[:80]  # TPWrite's limit
+                    lines.append(f'    TPWrite "{message}";')
                     lines.append("    Stop;")
                 lines.append(f"    WaitTime {program.dwell:g};")
         lines += ["  ENDPROC", "ENDMODULE"]

@@ -15,17 +15,8 @@ import re
 import numpy as np
 
 from ..controller import ControllerConvention
-from ..sequence import Program, mass_step_text
+from ..sequence import Program
 from .base import ProgramFormat, ProgramFormatError, comment_lines, numbers
-
-
-def _pause_message(program: Program, k: int) -> str:
-    """The popup text of the pause at measure stop k."""
-    e = program.stops[k].experiment + 1
-    if not program.hung_weights:
-        return f"Apply the load of experiment {e}"
-    step = mass_step_text(*program.mass_change(k))
-    return f"{step[0].upper()}{step[1:]} (experiment {e}), then continue"
 
 
 class UrScriptFormat(ProgramFormat):
@@ -51,7 +42,7 @@ class UrScriptFormat(ProgramFormat):
             lines.append(f"  movej([{', '.join(f'{x:.6f}' for x in c)}], a=1.4, v={v:.4f})")
             if stop.kind == "measure":
                 if program.pauses_at(k):
-                    lines.append(f'  popup("{_pause_message(program, k)}", title="robocal", '
+                    lines.append(f'  popup("{program.pause_message(k, "continue")}", title="robocal", '
                                  'blocking=True)')
                 lines.append(f"  sleep({program.dwell:g})")
         lines += ["end", f"{program.name}()"]
