@@ -55,10 +55,12 @@ def trial_visibility(problem, q) -> np.ndarray | None:
     * None: one station and every target of every experiment measured (no tracker, or one that
       sees them all): the trial of a plan without a tracker.
     """
+    from ..planning.visibility import measured_targets
+
     visible = station_visibility(problem, q)
     if problem_stations(problem) is not None:
         return visible
-    seen = visible.any(axis=1, keepdims=True)
+    seen = measured_targets(visible)[:, None]
     return None if seen.all() else seen
 
 

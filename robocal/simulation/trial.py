@@ -101,6 +101,12 @@ def working_points(robot, qs, wrench_world, deflection=None) -> np.ndarray:
     return out
 
 
+def _experiment_indices(table) -> np.ndarray:
+    """Each line's experiment as an index into the plan's (a simulated table numbers them
+    "1".. "m" in plan order)."""
+    return np.array([int(x) - 1 for x in table.experiment], dtype=int)
+
+
 def registration(setup: TrialSetup, table) -> pin.SE3:
     """``tracker_M_world`` of the nominal robot: the rigid fit of its predictions at the
     experiments (nominal compliances) to the measured targets; identity for distances."""
@@ -114,7 +120,7 @@ def registration(setup: TrialSetup, table) -> pin.SE3:
     reading = nominal.measure(setup.q, setup.wrench_world)
     points = reading[..., :3, 3] if kind == "pose" else reading          # (m, k, 3)
     first = np.array([s == "1" for s in table.station], dtype=bool)  # the first station's
-    e = np.array([int(x) - 1 for x in table.experiment], dtype=int)[first]
+    e = _experiment_indices(table)[first]
     points = points[e, np.asarray(table.target)[first]]  # in table order
     measured = np.asarray(table.position_tracker)[first]
     fallback = (pin.SE3.Identity() if setup.stations_xyz is None
@@ -136,7 +142,7 @@ def run_trial(setup: TrialSetup, trial: int) -> TrialResult:
         table = simulate_measurements(truth, setup.q, setup.wrench_world, setup.sigma, rng,
                                       sigma_rot=setup.sigma_rot, repeats=setup.repeats)
         if setup.visible is not None:  # the targets the tracker sees
-            e = np.array([int(x) - 1 for x in table.experiment], dtype=int)
+            e = _experiment_indices(table)
             table = table.subset(np.asarray(setup.visible, dtype=bool)[e, 0, table.target])
     else:
         from .stations import station_measurements
