@@ -74,14 +74,14 @@ class CompensatedPath:
     quantile: float = 0.95
 
 
-def deflection(robot, q, wrench_world, gravity=None) -> np.ndarray:
+def deflection(robot, q, wrench_world, weight=None) -> np.ndarray:
     """Joint deflection ``dq = K (J_load(q + dq)^T W - g(q + dq))`` of ``robot`` (its
     ``nominal_compliance``: for a calibrated robot the identified ones), rad or m; the weight's
-    term ``g`` only with ``gravity`` (:class:`~robocal.models.gravity.GravityTorques` of it)."""
+    term ``g`` only with ``weight`` (:class:`~robocal.models.gravity.GravityTorques` of it)."""
     from ..models.applied import joint_deflection
 
     return joint_deflection(robot, q, wrench_world,
-                            None if gravity is None else gravity.load_one,
+                            None if weight is None else weight.load_one,
                             what="the deflection under the wrench")
 
 
@@ -92,11 +92,11 @@ def _pose(robot, data, q):
     return positions[0], data.oMf[robot.tool_frame_id].rotation.copy(), J[0]
 
 
-def _node(robot, q0, p_target, R_target, w, orientation: bool, gravity=None):
+def _node(robot, q0, p_target, R_target, w, orientation: bool, weight=None):
     data = robot.model.createData()
     q = np.array(q0, dtype=float)
     for _ in range(MAX_ITERATIONS):
-        dq = deflection(robot, q, w, gravity)
+        dq = deflection(robot, q, w, weight)
         p, R, J = _pose(robot, data, q + dq)
         err = np.concatenate([p_target - p, pin.log3(R_target @ R.T)]) if orientation \
             else p_target - p
@@ -105,7 +105,7 @@ def _node(robot, q0, p_target, R_target, w, orientation: bool, gravity=None):
         A = J if orientation else J[:3]
         step = A.T @ np.linalg.solve(A @ A.T + DAMPING * np.eye(len(A)), err)
         q = q + step
-    p = _pose(robot, data, q + deflection(robot, q, w, gravity))[0]
+    p = _pose(robot, data, q + deflection(robot, q, w, weight))[0]
     raise CompensationFailed(f"the compensated command did not converge (residual "
                              f"{np.linalg.norm(p_target - p) * 1e3:.3g} mm)")
 
